@@ -1,0 +1,3 @@
+//! allocation benchmarks (criterion).
+
+fn main() {}

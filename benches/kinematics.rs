@@ -1,0 +1,3 @@
+//! kinematics benchmarks (criterion).
+
+fn main() {}

@@ -1,0 +1,3 @@
+//! mpc benchmarks (criterion).
+
+fn main() {}

@@ -1,0 +1,32 @@
+//! Subcommands, one file each; no logic beyond argument handling and printing.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+pub mod vehicle;
+
+/// Exit status for bad input (unreadable or invalid files, bad arguments).
+pub const EXIT_BAD_INPUT: u8 = 2;
+
+/// QuadBoat: mission engine, simulator and evaluation tools for a quadruped surface vehicle.
+#[derive(Debug, Parser)]
+#[command(name = "quadboat", version, about)]
+pub struct Cli {
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Print the vehicle's derived figures: leg reach, body heights, widths, thrust envelope.
+    Vehicle(vehicle::VehicleArgs),
+}
+
+/// Runs the parsed command.
+pub fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Vehicle(args) => args.execute(),
+    }
+}

@@ -1,0 +1,285 @@
+//! Loading YAML configuration files with errors that point at the file, line and column.
+//!
+//! Every YAML input of the engine (vehicles, and later missions and campaigns) goes through
+//! [`load_yaml`]: serde's own errors keep their line and column, and range checks
+//! ([`Validate`]) name a dotted field path that [`locate_field`] maps back to the line where
+//! the field stands. Unknown fields are rejected by `#[serde(deny_unknown_fields)]` on every
+//! configuration type.
+
+use serde::de::DeserializeOwned;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// A value outside its allowed range, found after parsing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RangeError {
+    /// Dotted path of the field, for example `thruster.max_forward_n`.
+    pub field: String,
+    /// The offending value, as written.
+    pub value: String,
+    /// What would be accepted, for example `a number in (0, 100]`.
+    pub expected: String,
+}
+
+impl RangeError {
+    /// Builds a range error.
+    pub fn new(
+        field: impl Into<String>,
+        value: impl fmt::Display,
+        expected: impl Into<String>,
+    ) -> Self {
+        Self {
+            field: field.into(),
+            value: value.to_string(),
+            expected: expected.into(),
+        }
+    }
+
+    /// Prefixes the field path with `parent.`, for nested structs.
+    pub fn within(mut self, parent: &str) -> Self {
+        if !parent.is_empty() {
+            self.field = format!("{parent}.{}", self.field);
+        }
+        self
+    }
+}
+
+impl fmt::Display for RangeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "`{}` = {}: expected {}",
+            self.field, self.value, self.expected
+        )
+    }
+}
+
+impl std::error::Error for RangeError {}
+
+/// Range checks run after a configuration has been parsed.
+pub trait Validate {
+    /// Checks every field; the first violation is returned with its dotted field path.
+    ///
+    /// # Errors
+    /// A [`RangeError`] naming the field, the value and what is expected.
+    fn validate(&self) -> Result<(), RangeError>;
+}
+
+/// Checks that `value` lies in the closed interval `[lo, hi]` and is finite.
+///
+/// # Errors
+/// A [`RangeError`] for `field` otherwise.
+pub fn check_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), RangeError> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(RangeError::new(
+            field,
+            value,
+            format!("a number in [{lo}, {hi}]"),
+        ))
+    }
+}
+
+/// Checks that `value` is finite and strictly positive.
+///
+/// # Errors
+/// A [`RangeError`] for `field` otherwise.
+pub fn check_positive(field: &str, value: f64) -> Result<(), RangeError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(RangeError::new(field, value, "a finite number > 0"))
+    }
+}
+
+/// Checks that `value` is finite and not negative.
+///
+/// # Errors
+/// A [`RangeError`] for `field` otherwise.
+pub fn check_non_negative(field: &str, value: f64) -> Result<(), RangeError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(RangeError::new(field, value, "a finite number >= 0"))
+    }
+}
+
+/// An error loading a configuration file.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("{}: cannot read the file: {source}", file.display())]
+    Io {
+        /// The file.
+        file: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The YAML is malformed, has an unknown field or a value of the wrong type.
+    #[error("{}:{}: {message}", file.display(), location(*line, *column))]
+    Parse {
+        /// The file.
+        file: PathBuf,
+        /// 1-based line, when known.
+        line: Option<usize>,
+        /// 1-based column, when known.
+        column: Option<usize>,
+        /// serde's message: what was found and what was expected.
+        message: String,
+    },
+    /// A value is out of its range.
+    #[error("{}:{}: {error}", file.display(), location(*line, *column))]
+    Range {
+        /// The file.
+        file: PathBuf,
+        /// 1-based line of the field, when it could be found.
+        line: Option<usize>,
+        /// 1-based column of the field, when it could be found.
+        column: Option<usize>,
+        /// The field, value and expected range.
+        error: Box<RangeError>,
+    },
+}
+
+fn location(line: Option<usize>, column: Option<usize>) -> String {
+    match (line, column) {
+        (Some(l), Some(c)) => format!("{l}:{c}"),
+        (Some(l), None) => format!("{l}"),
+        _ => "(whole file)".to_string(),
+    }
+}
+
+/// Reads and validates a YAML configuration file.
+///
+/// # Errors
+/// [`ConfigError`] naming the file, and the line and column where known.
+pub fn load_yaml<T: DeserializeOwned + Validate>(path: &Path) -> Result<T, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    parse_yaml(&text, path)
+}
+
+/// Parses and validates YAML text; `origin` names the source in errors.
+///
+/// # Errors
+/// [`ConfigError::Parse`] or [`ConfigError::Range`].
+pub fn parse_yaml<T: DeserializeOwned + Validate>(
+    text: &str,
+    origin: &Path,
+) -> Result<T, ConfigError> {
+    let value: T = serde_yaml::from_str(text).map_err(|e| {
+        let loc = e.location();
+        ConfigError::Parse {
+            file: origin.to_path_buf(),
+            line: loc.as_ref().map(|l| l.line()),
+            column: loc.as_ref().map(|l| l.column()),
+            message: e.to_string(),
+        }
+    })?;
+    value.validate().map_err(|error| {
+        let found = locate_field(text, &error.field);
+        ConfigError::Range {
+            file: origin.to_path_buf(),
+            line: found.map(|(l, _)| l),
+            column: found.map(|(_, c)| c),
+            error: Box::new(error),
+        }
+    })?;
+    Ok(value)
+}
+
+/// Finds the 1-based (line, column) of a dotted field path such as `leg.a1_m` or
+/// `joint_limits.hee_deg[1]` in block-style YAML: each segment must be a key nested (by
+/// indentation) under the previous one. A trailing `[i]` is located at the key. Returns
+/// `None` if the path is not written in the file (a default value is then at fault).
+pub fn locate_field(text: &str, path: &str) -> Option<(usize, usize)> {
+    let mut segments = path.split('.').map(|s| s.split('[').next().unwrap_or(s));
+    let mut want = segments.next()?;
+    let mut parent_indent: Option<usize> = None;
+    for (index, raw) in text.lines().enumerate() {
+        let line = raw.split(" #").next().unwrap_or(raw);
+        let trimmed = line.trim_start();
+        if trimmed.is_empty() || trimmed.starts_with('#') {
+            continue;
+        }
+        let indent = line.len() - trimmed.len();
+        if let Some(p) = parent_indent {
+            if indent <= p {
+                // Left the parent's block without finding the key.
+                return None;
+            }
+        }
+        let key = trimmed.trim_start_matches("- ");
+        let key_col = indent + (trimmed.len() - key.len());
+        if let Some((k, _)) = key.split_once(':') {
+            if k.trim().trim_matches('"') == want {
+                match segments.next() {
+                    Some(next) => {
+                        want = next;
+                        parent_indent = Some(indent);
+                    }
+                    None => return Some((index + 1, key_col + 1)),
+                }
+            }
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DOC: &str =
+        "name: x\nleg:\n  a1_m: 0.072\n  inner:\n    z_m: 3 # note\nthruster:\n  a1_m: 5\n";
+
+    #[test]
+    fn locates_nested_fields() {
+        assert_eq!(locate_field(DOC, "name"), Some((1, 1)));
+        assert_eq!(locate_field(DOC, "leg.a1_m"), Some((3, 3)));
+        assert_eq!(locate_field(DOC, "leg.inner.z_m"), Some((5, 5)));
+        assert_eq!(locate_field(DOC, "thruster.a1_m"), Some((7, 3)));
+        assert_eq!(locate_field(DOC, "leg.missing"), None);
+        assert_eq!(locate_field(DOC, "leg.inner.z_m[0]"), Some((5, 5)));
+    }
+
+    #[test]
+    fn range_checks_reject_nan_and_bounds() {
+        assert!(check_range("f", f64::NAN, 0.0, 1.0).is_err());
+        assert!(check_range("f", 1.0, 0.0, 1.0).is_ok());
+        assert!(check_positive("f", 0.0).is_err());
+        assert!(check_non_negative("f", 0.0).is_ok());
+        assert_eq!(
+            RangeError::new("b", 2, "x").within("a").to_string(),
+            "`a.b` = 2: expected x"
+        );
+    }
+}
+
+/// serde adapter for a `[lo, hi]` pair of angles written in degrees in YAML and held in
+/// radians in memory: use as `#[serde(with = "crate::config::deg_pair")]` on a field whose
+/// YAML name ends in `_deg`.
+pub mod deg_pair {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    /// Serializes a radian pair as degrees.
+    ///
+    /// # Errors
+    /// Whatever the serializer reports.
+    pub fn serialize<S: Serializer>(value: &[f64; 2], serializer: S) -> Result<S::Ok, S::Error> {
+        [value[0].to_degrees(), value[1].to_degrees()].serialize(serializer)
+    }
+
+    /// Deserializes a degree pair into radians.
+    ///
+    /// # Errors
+    /// Whatever the deserializer reports (wrong type or length).
+    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<[f64; 2], D::Error> {
+        let d = <[f64; 2]>::deserialize(deserializer)?;
+        Ok([d[0].to_radians(), d[1].to_radians()])
+    }
+}

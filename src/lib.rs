@@ -1,0 +1,35 @@
+//! # QuadBoat mission engine
+//!
+//! Software for the QuadBoat, a 25 kg quadruped surface vehicle with four outrigger hulls on
+//! legs and one thruster per hull, plus the tools to run, replay and score its rescue missions
+//! offline.
+//!
+//! ## Data flow of one tick
+//! `Plant::sense` gives the sensors (pose fix, camera frame, joint encoders, time); perception
+//! turns a camera frame into a body-frame error to the target; the mission's current step
+//! chooses a setpoint; [`control`] turns it into thruster and joint commands
+//! (reference interpolation, then [`control::mpc`], velocity [`control::pid`] and
+//! [`control::allocation`]; leg [`control::kinematics`] and joint PID), and the plant applies
+//! them.
+//!
+//! ## Frames and units
+//! SI units and radians everywhere inside the crate; only YAML fields named `*_deg` hold
+//! degrees, converted at load time.
+//! - Inertial frame `a`: x east, y north, z up.
+//! - Body frame `b`: X forward, Y left, Z up, origin at the body centre (taken as the centre
+//!   of mass, as in the paper).
+//! - Leg frames `0^j` and `5^j`: the paper's D-H base and leg-end frames of leg `j`
+//!   (`j = 1..4`, stored as index `0..3`), see [`control::kinematics`].
+//!
+//! Rigid transforms are named `T_<to>_<from>`, so `p_body = T_body_leg * p_leg`.
+//!
+//! The pose error model of the MPC (paper section "Movement Control") is
+//! `eta_e = R(psi)^T (eta - eta_d)` with `eta = [x, y, psi]` in frame `a` and body velocity
+//! `v = [u, v, omega]`.
+
+#![deny(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod config;
+pub mod control;
+pub mod model;

@@ -1,0 +1,244 @@
+//! Leg geometry (the paper's D-H table `tab:DHparameter`), joint limits, and postures.
+//!
+//! Each of the four legs is a two-stage serial parallelogram with three actuated joints
+//! (HEE hip yaw `theta1`, HFE `theta2`, KFE `theta4`) and a hull yaw joint (AEE `theta_a`) at
+//! its end. Leg `j` (index `j - 1`) has its base frame `0^j` at `(b, -b, 0)`, `(b, b, 0)`,
+//! `(-b, b, 0)`, `(-b, -b, 0)` in the body frame. The kinematics that use these numbers are in
+//! [`crate::control::kinematics`].
+
+use crate::config::{check_positive, check_range, RangeError, Validate};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// The D-H parameters of one leg (identical for all four), in metres and radians, with the
+/// paper's values as defaults. Names follow the table: `a1p` is `a_{1'}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LegGeometry {
+    /// `b`: the leg base frames sit at `(+-b, +-b, 0)` in the body frame (0.200 m).
+    pub base_offset_m: f64,
+    /// `a_1` (72 mm), link 1 length; `alpha_1 = pi/2`.
+    pub a1_m: f64,
+    /// `d_1` (44.71 mm), link 1 offset along `z_0`.
+    pub d1_m: f64,
+    /// `a_2` (200 mm).
+    pub a2_m: f64,
+    /// `a_3` (110.72 mm), the knee link.
+    pub a3_m: f64,
+    /// `theta_3` (about 2.225 rad), the fixed knee-link angle.
+    pub theta3_rad: f64,
+    /// `a_4` (200 mm).
+    pub a4_m: f64,
+    /// `a_5` (200 mm), link 5 to the leg end point; `alpha_5 = -pi/2`.
+    pub a5_m: f64,
+    /// `theta_5 = 25 pi / 36`.
+    pub theta5_rad: f64,
+    /// `a_{1'}` (88 mm), first parallelogram.
+    pub a1p_m: f64,
+    /// `theta_{1'} = -pi/3`.
+    pub theta1p_rad: f64,
+    /// `a_{2'}` (200 mm).
+    pub a2p_m: f64,
+    /// `a_{3'}` (88 mm).
+    pub a3p_m: f64,
+    /// `a_{4'}` (75.46 mm), second parallelogram.
+    pub a4p_m: f64,
+    /// `theta_{4'}` (about 2.052 rad).
+    pub theta4p_rad: f64,
+    /// `a_{5'}` (200 mm).
+    pub a5p_m: f64,
+    /// `a_{6'}` (75.46 mm).
+    pub a6p_m: f64,
+}
+
+impl Default for LegGeometry {
+    fn default() -> Self {
+        Self {
+            base_offset_m: 0.200,
+            a1_m: 0.072,
+            d1_m: 0.04471,
+            a2_m: 0.200,
+            a3_m: 0.11072,
+            theta3_rad: 2.225,
+            a4_m: 0.200,
+            a5_m: 0.200,
+            theta5_rad: 25.0 * PI / 36.0,
+            a1p_m: 0.088,
+            theta1p_rad: -PI / 3.0,
+            a2p_m: 0.200,
+            a3p_m: 0.088,
+            a4p_m: 0.07546,
+            theta4p_rad: 2.052,
+            a5p_m: 0.200,
+            a6p_m: 0.07546,
+        }
+    }
+}
+
+impl Validate for LegGeometry {
+    fn validate(&self) -> Result<(), RangeError> {
+        for (name, v) in [
+            ("base_offset_m", self.base_offset_m),
+            ("a1_m", self.a1_m),
+            ("a2_m", self.a2_m),
+            ("a3_m", self.a3_m),
+            ("a4_m", self.a4_m),
+            ("a5_m", self.a5_m),
+            ("a1p_m", self.a1p_m),
+            ("a2p_m", self.a2p_m),
+            ("a3p_m", self.a3p_m),
+            ("a4p_m", self.a4p_m),
+            ("a5p_m", self.a5p_m),
+            ("a6p_m", self.a6p_m),
+        ] {
+            check_positive(name, v)?;
+            check_range(name, v, 0.0, 2.0)?;
+        }
+        check_range("d1_m", self.d1_m, -1.0, 1.0)?;
+        for (name, v) in [
+            ("theta3_rad", self.theta3_rad),
+            ("theta5_rad", self.theta5_rad),
+            ("theta1p_rad", self.theta1p_rad),
+            ("theta4p_rad", self.theta4p_rad),
+        ] {
+            check_range(name, v, -2.0 * PI, 2.0 * PI)?;
+        }
+        Ok(())
+    }
+}
+
+/// Joint limits of every leg, `[lo, hi]` in radians (YAML: degrees, fields `*_deg`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct JointLimits {
+    /// HEE (`theta_1`, hip yaw): `[-pi/2, pi/2]`.
+    #[serde(rename = "hee_deg", with = "crate::config::deg_pair")]
+    pub hee_rad: [f64; 2],
+    /// HFE (`theta_2`): `[-pi/6, 5 pi/12]`.
+    #[serde(rename = "hfe_deg", with = "crate::config::deg_pair")]
+    pub hfe_rad: [f64; 2],
+    /// KFE (`theta_4`): `[-pi/3, 0]`.
+    #[serde(rename = "kfe_deg", with = "crate::config::deg_pair")]
+    pub kfe_rad: [f64; 2],
+    /// AEE (`theta_a`, hull yaw): `[-pi/2, pi/2]`.
+    #[serde(rename = "aee_deg", with = "crate::config::deg_pair")]
+    pub aee_rad: [f64; 2],
+}
+
+impl Default for JointLimits {
+    fn default() -> Self {
+        Self {
+            hee_rad: [-PI / 2.0, PI / 2.0],
+            hfe_rad: [-PI / 6.0, 5.0 * PI / 12.0],
+            kfe_rad: [-PI / 3.0, 0.0],
+            aee_rad: [-PI / 2.0, PI / 2.0],
+        }
+    }
+}
+
+impl JointLimits {
+    /// True when every joint of `q` is inside its limits (with `tol_rad` slack).
+    pub fn contains(&self, q: &LegJoints, tol_rad: f64) -> bool {
+        let inside = |v: f64, r: [f64; 2]| v >= r[0] - tol_rad && v <= r[1] + tol_rad;
+        inside(q.hee_rad, self.hee_rad)
+            && inside(q.hfe_rad, self.hfe_rad)
+            && inside(q.kfe_rad, self.kfe_rad)
+            && inside(q.aee_rad, self.aee_rad)
+    }
+}
+
+impl Validate for JointLimits {
+    fn validate(&self) -> Result<(), RangeError> {
+        for (name, r) in [
+            ("hee_deg", self.hee_rad),
+            ("hfe_deg", self.hfe_rad),
+            ("kfe_deg", self.kfe_rad),
+            ("aee_deg", self.aee_rad),
+        ] {
+            let deg = [r[0].to_degrees(), r[1].to_degrees()];
+            if !(r[0].is_finite() && r[1].is_finite() && r[0] < r[1]) || r[0] < -PI || r[1] > PI {
+                return Err(RangeError::new(
+                    name,
+                    format!("[{}, {}]", deg[0], deg[1]),
+                    "[lo, hi] with -180 <= lo < hi <= 180 (degrees)",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The four joint angles of one leg, in radians.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct LegJoints {
+    /// HEE, `theta_1` (hip yaw).
+    pub hee_rad: f64,
+    /// HFE, `theta_2` (hip flexion).
+    pub hfe_rad: f64,
+    /// KFE, `theta_4` (knee flexion).
+    pub kfe_rad: f64,
+    /// AEE, `theta_a` (hull yaw).
+    pub aee_rad: f64,
+}
+
+impl LegJoints {
+    /// Builds joint angles from radians, in the order HEE, HFE, KFE, AEE.
+    pub fn new(hee_rad: f64, hfe_rad: f64, kfe_rad: f64, aee_rad: f64) -> Self {
+        Self {
+            hee_rad,
+            hfe_rad,
+            kfe_rad,
+            aee_rad,
+        }
+    }
+}
+
+/// The joint angles of all four legs (index `j - 1` for the paper's leg `j`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Posture {
+    /// Joint angles of legs 1..4.
+    pub legs: [LegJoints; 4],
+}
+
+impl Posture {
+    /// The fully-actuated (X) mode of the paper: every joint at zero, so the thrusters point
+    /// along `zeta_j = +-pi/4` and every moment arm is `l_c + l_b = 0.637 m`.
+    pub fn fully_actuated() -> Self {
+        Self::default()
+    }
+
+    /// The underactuated mode: legs as in the fully-actuated mode, each hull turned by its AEE
+    /// joint to `theta_a = -zeta_j` so that every thrust direction `theta_a - theta_1 + zeta_j`
+    /// is zero (hulls aligned fore-aft). The paper shows this mode only in a figure; keeping
+    /// HEE at zero is our choice.
+    pub fn underactuated(zeta_rad: &[f64; 4]) -> Self {
+        let mut p = Self::default();
+        for (leg, zeta) in p.legs.iter_mut().zip(zeta_rad) {
+            leg.aee_rad = -zeta;
+        }
+        p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_match_the_paper() {
+        let g = LegGeometry::default();
+        g.validate().unwrap();
+        JointLimits::default().validate().unwrap();
+        assert!((g.theta5_rad - 2.181661564992912).abs() < 1e-12);
+        assert!(JointLimits::default().contains(&LegJoints::default(), 0.0));
+    }
+
+    #[test]
+    fn inverted_limits_are_rejected() {
+        let l = JointLimits {
+            kfe_rad: [0.0, -1.0],
+            ..Default::default()
+        };
+        assert_eq!(l.validate().unwrap_err().field, "kfe_deg");
+    }
+}

@@ -1,0 +1,5 @@
+//! Integration tests, compiled as one binary.
+
+mod allocation;
+mod kinematics;
+mod mpc;
