@@ -283,3 +283,25 @@ pub mod deg_pair {
         Ok([d[0].to_radians(), d[1].to_radians()])
     }
 }
+
+/// serde adapter for one angle written in degrees in YAML and held in radians in memory: use
+/// as `#[serde(rename = "x_deg", with = "crate::config::deg")]` on a field `x_rad`.
+pub mod deg {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// Serializes radians as degrees.
+    ///
+    /// # Errors
+    /// Whatever the serializer reports.
+    pub fn serialize<S: Serializer>(value: &f64, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_f64(value.to_degrees())
+    }
+
+    /// Deserializes degrees into radians.
+    ///
+    /// # Errors
+    /// Whatever the deserializer reports (wrong type).
+    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<f64, D::Error> {
+        Ok(f64::deserialize(deserializer)?.to_radians())
+    }
+}

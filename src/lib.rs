@@ -33,4 +33,5 @@
 pub mod config;
 pub mod control;
 pub mod model;
+pub mod sim;
 pub mod telemetry;

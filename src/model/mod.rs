@@ -5,11 +5,13 @@
 //! planar poses and twists; [`leg`] the leg geometry (D-H table), joint limits and postures;
 //! [`thruster`] the thruster and propulsion-geometry parameters.
 
+pub mod hydro;
 pub mod leg;
 pub mod pose;
 pub mod thruster;
 pub mod vehicle;
 
+pub use hydro::HydroParams;
 pub use leg::{JointLimits, LegGeometry, LegJoints, Posture};
 pub use pose::{wrap_angle, Pose2, Twist2};
 pub use thruster::{PropulsionGeometry, PwmParams, ThrusterParams};

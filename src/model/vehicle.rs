@@ -5,6 +5,7 @@
 //! out-of-range values are errors naming the file, line and column ([`crate::config`]).
 
 use crate::config::{self, check_positive, check_range, ConfigError, RangeError, Validate};
+use crate::model::hydro::HydroParams;
 use crate::model::leg::{JointLimits, LegGeometry};
 use crate::model::thruster::{PropulsionGeometry, ThrusterParams};
 use serde::{Deserialize, Serialize};
@@ -38,6 +39,8 @@ pub struct VehicleParams {
     pub thruster: ThrusterParams,
     /// Propulsion geometry of the paper's allocation model.
     pub propulsion: PropulsionGeometry,
+    /// Manoeuvring-model (inertia, added mass, damping, windage) parameters.
+    pub hydro: HydroParams,
 }
 
 impl Default for VehicleParams {
@@ -53,6 +56,7 @@ impl Default for VehicleParams {
             actuators: ActuatorParams::default(),
             thruster: ThrusterParams::default(),
             propulsion: PropulsionGeometry::default(),
+            hydro: HydroParams::default(),
         }
     }
 }
