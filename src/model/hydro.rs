@@ -15,7 +15,7 @@
 //! | `d_u`, `d_v` | `s X_max / U` | 7.071 N s/m |
 //! | `d_uu`, `d_vv` | `(1 - s) X_max / U^2` | 35.355 N s^2/m^2 |
 //! | `d_r` | `s N_max / R` | 4.866 N m s |
-//! | `d_rr` | `(1 - s) N_max / R^2` | 18.589 N m s^2 |
+//! | `d_rr` | `(1 - s) N_max / R^2` | 18.588 N m s^2 |
 //!
 //! Surge and sway share values because the X layout is symmetric about the body diagonals
 //! (its sway envelope equals its surge envelope). Added masses are taken as 20 % of the rigid

@@ -15,4 +15,4 @@ pub use hydro::HydroParams;
 pub use leg::{JointLimits, LegGeometry, LegJoints, Posture};
 pub use pose::{wrap_angle, Pose2, Twist2};
 pub use thruster::{PropulsionGeometry, PwmParams, ThrusterParams};
-pub use vehicle::VehicleParams;
+pub use vehicle::{ActuatorParams, VehicleParams};

@@ -120,6 +120,23 @@ pub struct ActuatorParams {
     pub hull_motor_max_torque_nm: f64,
     /// Joint encoder resolution, counts per revolution (not given in the paper).
     pub encoder_counts_per_rev: u32,
+    /// Lever arm of the KFE linear actuator about the knee, m (not given in the paper; it
+    /// turns the actuator's 0.012 m/s into the knee's rate limit, 0.24 rad/s at 0.05 m).
+    pub knee_lever_arm_m: f64,
+    /// Thruster spin-up time constant of the first-order thrust lag, s (not in the paper).
+    pub thruster_time_constant_s: f64,
+}
+
+impl ActuatorParams {
+    /// Joint rate limits `[HEE, HFE, KFE, AEE]`, rad/s.
+    pub fn joint_rate_limits_radps(&self) -> [f64; 4] {
+        [
+            self.hip_motor_max_speed_radps,
+            self.hip_motor_max_speed_radps,
+            self.knee_actuator_max_speed_mps / self.knee_lever_arm_m,
+            self.hull_motor_max_speed_radps,
+        ]
+    }
 }
 
 impl Default for ActuatorParams {
@@ -132,6 +149,8 @@ impl Default for ActuatorParams {
             hull_motor_max_speed_radps: 6.0 * RPM_TO_RADPS,
             hull_motor_max_torque_nm: 2.45,
             encoder_counts_per_rev: 4096,
+            knee_lever_arm_m: 0.05,
+            thruster_time_constant_s: 0.15,
         }
     }
 }
@@ -150,6 +169,13 @@ impl Validate for ActuatorParams {
             self.hull_motor_max_speed_radps,
         )?;
         check_positive("hull_motor_max_torque_nm", self.hull_motor_max_torque_nm)?;
+        check_range("knee_lever_arm_m", self.knee_lever_arm_m, 0.001, 1.0)?;
+        check_range(
+            "thruster_time_constant_s",
+            self.thruster_time_constant_s,
+            0.0,
+            10.0,
+        )?;
         if self.encoder_counts_per_rev < 4 {
             return Err(RangeError::new(
                 "encoder_counts_per_rev",

@@ -15,5 +15,6 @@
 //!   wave lengths considered (Hs up to ~0.3 m), so the force is the water's inertia on the
 //!   displaced mass plus added mass (long-wave approximation), with no yaw moment.
 
+pub mod actuators;
 pub mod dynamics;
 pub mod environment;
