@@ -18,3 +18,5 @@
 pub mod actuators;
 pub mod dynamics;
 pub mod environment;
+pub mod geometry;
+pub mod world;
