@@ -14,7 +14,7 @@
 //! Targets drift with the current plus a leeway fraction of the wind (a common first model
 //! for small floating objects), unless carried.
 
-use crate::config::{check_non_negative, check_positive, check_range, RangeError, Validate};
+use crate::config::{check_positive, check_range, RangeError, Validate};
 use crate::model::Pose2;
 use crate::sim::geometry::Obb;
 use nalgebra::Vector2;
@@ -461,22 +461,6 @@ impl World {
     }
 }
 
-/// Checks that a footprint's numbers are physically meaningful.
-///
-/// # Errors
-/// A [`RangeError`] naming the offending figure.
-pub fn check_footprint(f: &VehicleFootprint) -> Result<(), RangeError> {
-    check_non_negative("body_underside_m", f.body_underside_m)?;
-    if f.body_top_m <= f.body_underside_m {
-        return Err(RangeError::new(
-            "body_top_m",
-            f.body_top_m,
-            "above the body underside",
-        ));
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -534,7 +518,7 @@ mod tests {
         assert!(w.collisions(&at, &narrow).is_empty());
         // Turned 90 degrees, the vehicle (square X layout) is as wide: still a hit.
         assert!(!w
-            .collisions(&Pose2::new(0.0, 0.0, 1.5708), &wide)
+            .collisions(&Pose2::new(0.0, 0.0, std::f64::consts::FRAC_PI_2), &wide)
             .is_empty());
     }
 
