@@ -9,10 +9,12 @@ pub mod hydro;
 pub mod leg;
 pub mod pose;
 pub mod thruster;
+pub mod time;
 pub mod vehicle;
 
 pub use hydro::HydroParams;
 pub use leg::{JointLimits, LegGeometry, LegJoints, Posture};
 pub use pose::{wrap_angle, Pose2, Twist2};
 pub use thruster::{PropulsionGeometry, PwmParams, ThrusterParams};
+pub use time::{Period, SimTime};
 pub use vehicle::{ActuatorParams, VehicleParams};

@@ -19,4 +19,5 @@ pub mod actuators;
 pub mod dynamics;
 pub mod environment;
 pub mod geometry;
+pub mod sensors;
 pub mod world;
