@@ -107,6 +107,107 @@ impl Validate for LegGeometry {
     }
 }
 
+/// The outrigger hull carried at each leg end, modelled as a box for the posture figures.
+///
+/// The paper gives only the total buoyancy (about 540 N) and the overall width and height
+/// ranges; these dimensions are our assumptions, chosen so that the computed width and height
+/// figures land near the paper's (see the comparison table in
+/// [`crate::control::kinematics`]). The hull is centred on the leg end point (LEP) in plan
+/// view, with its thrust axis along the hull's length.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HullGeometry {
+    /// Overall hull length along its thrust axis, m (assumed 0.575 m: gives the paper's 1.29 m
+    /// width in the fully-actuated mode).
+    pub length_m: f64,
+    /// Overall hull beam, m (assumed 0.12 m).
+    pub beam_m: f64,
+    /// Depth of the keel below the waterline, m (assumed 0.09 m: a 0.575 x 0.12 m box hull
+    /// displaces the 25 kg vehicle's quarter, 6.1 l, at 0.089 m).
+    pub draft_m: f64,
+    /// Height of the LEP (the AEE joint on the hull deck) above the waterline, m
+    /// (assumed 0.04 m, fitted with the body top to the paper's height range 0.425-0.643 m).
+    /// The hulls float, so this fixes the water plane in the leg frames.
+    pub lep_above_waterline_m: f64,
+}
+
+impl Default for HullGeometry {
+    fn default() -> Self {
+        Self {
+            length_m: 0.575,
+            beam_m: 0.12,
+            draft_m: 0.09,
+            lep_above_waterline_m: 0.04,
+        }
+    }
+}
+
+impl Validate for HullGeometry {
+    fn validate(&self) -> Result<(), RangeError> {
+        check_range("length_m", self.length_m, 1e-3, 5.0)?;
+        check_range("beam_m", self.beam_m, 1e-3, 5.0)?;
+        check_range("draft_m", self.draft_m, 0.0, 2.0)?;
+        check_range(
+            "lep_above_waterline_m",
+            self.lep_above_waterline_m,
+            -1.0,
+            2.0,
+        )
+    }
+}
+
+/// The central body, modelled as a box around the leg-base plane (the plane of the body frame
+/// origin and the four leg base frames `0^j`).
+///
+/// The paper gives no body dimensions; the defaults are our assumptions (see
+/// [`crate::control::kinematics`] for how they were chosen).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BodyGeometry {
+    /// Height of the body's top above the leg-base plane, m (assumed 0.04 m: fitted to the
+    /// paper's largest overall height 0.643 m).
+    pub top_above_base_m: f64,
+    /// Depth of the body's underside below the leg-base plane, m (assumed 0.25 m: the body is
+    /// 0.29 m deep, the paper's body top 0.45 m less its underside 0.16 m).
+    pub underside_below_base_m: f64,
+    /// Half the body's length along `X_b`, m (assumed 0.25 m).
+    pub half_length_m: f64,
+    /// Half the body's width along `Y_b`, m (assumed 0.25 m).
+    pub half_width_m: f64,
+}
+
+impl Default for BodyGeometry {
+    fn default() -> Self {
+        Self {
+            top_above_base_m: 0.04,
+            underside_below_base_m: 0.25,
+            half_length_m: 0.25,
+            half_width_m: 0.25,
+        }
+    }
+}
+
+impl Validate for BodyGeometry {
+    fn validate(&self) -> Result<(), RangeError> {
+        check_range("top_above_base_m", self.top_above_base_m, -1.0, 2.0)?;
+        check_range(
+            "underside_below_base_m",
+            self.underside_below_base_m,
+            -1.0,
+            2.0,
+        )?;
+        if self.top_above_base_m + self.underside_below_base_m <= 0.0 {
+            return Err(RangeError::new(
+                "underside_below_base_m",
+                self.underside_below_base_m,
+                "a value making the body's top lie above its underside",
+            ));
+        }
+        check_range("half_length_m", self.half_length_m, 0.0, 5.0)?;
+        check_range("half_width_m", self.half_width_m, 0.0, 5.0)
+    }
+}
+
 /// Joint limits of every leg, `[lo, hi]` in radians (YAML: degrees, fields `*_deg`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -231,6 +332,18 @@ mod tests {
         JointLimits::default().validate().unwrap();
         assert!((g.theta5_rad - 2.181661564992912).abs() < 1e-12);
         assert!(JointLimits::default().contains(&LegJoints::default(), 0.0));
+    }
+
+    #[test]
+    fn hull_and_body_defaults_are_valid() {
+        HullGeometry::default().validate().unwrap();
+        BodyGeometry::default().validate().unwrap();
+        let b = BodyGeometry {
+            top_above_base_m: -0.2,
+            underside_below_base_m: 0.1,
+            ..Default::default()
+        };
+        assert_eq!(b.validate().unwrap_err().field, "underside_below_base_m");
     }
 
     #[test]

@@ -5,7 +5,7 @@
 //! out-of-range values are errors naming the file, line and column ([`crate::config`]).
 
 use crate::config::{self, check_positive, check_range, ConfigError, RangeError, Validate};
-use crate::model::leg::{JointLimits, LegGeometry};
+use crate::model::leg::{BodyGeometry, HullGeometry, JointLimits, LegGeometry};
 use crate::model::thruster::{PropulsionGeometry, ThrusterParams};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -32,6 +32,10 @@ pub struct VehicleParams {
     pub leg: LegGeometry,
     /// Joint limits.
     pub joint_limits: JointLimits,
+    /// Outrigger hull dimensions (assumed; the paper gives none).
+    pub hull: HullGeometry,
+    /// Central body dimensions (assumed; the paper gives none).
+    pub body: BodyGeometry,
     /// Joint actuator limits.
     pub actuators: ActuatorParams,
     /// Thruster limits and PWM mapping.
@@ -50,6 +54,8 @@ impl Default for VehicleParams {
             max_yaw_rate_radps: PI / 3.0,
             leg: LegGeometry::default(),
             joint_limits: JointLimits::default(),
+            hull: HullGeometry::default(),
+            body: BodyGeometry::default(),
             actuators: ActuatorParams::default(),
             thruster: ThrusterParams::default(),
             propulsion: PropulsionGeometry::default(),
@@ -86,6 +92,8 @@ impl Validate for VehicleParams {
         self.joint_limits
             .validate()
             .map_err(|e| e.within("joint_limits"))?;
+        self.hull.validate().map_err(|e| e.within("hull"))?;
+        self.body.validate().map_err(|e| e.within("body"))?;
         self.actuators
             .validate()
             .map_err(|e| e.within("actuators"))?;
