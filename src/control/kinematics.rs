@@ -83,7 +83,7 @@
 use crate::model::leg::{JointLimits, LegGeometry, LegJoints, Posture};
 use crate::model::pose::wrap_angle;
 use crate::model::vehicle::VehicleParams;
-use nalgebra::{Isometry3, Matrix4, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3};
+use nalgebra::{Isometry3, Matrix4, Translation3, UnitQuaternion, Vector2, Vector3};
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// Slack allowed on joint limits for angles recovered by inverse kinematics, so that a
@@ -355,14 +355,11 @@ pub fn fk_leg(geom: &LegGeometry, q: &LegJoints) -> Isometry3<f64> {
     let planar = PlanarLeg::new(geom);
     let th1 = dh_theta1(q);
     let p = plane_to_leg0(geom, th1, planar.lep_frame1(q.hfe_rad, q.kfe_rad));
-    let rot = Rotation3::from_axis_angle(&Vector3::z_axis(), th1)
-        * Rotation3::from_axis_angle(&Vector3::x_axis(), FRAC_PI_2)
-        * Rotation3::from_axis_angle(&Vector3::z_axis(), planar.lep_link_angle_rad)
-        * Rotation3::from_axis_angle(&Vector3::x_axis(), -FRAC_PI_2);
-    Isometry3::from_parts(
-        Translation3::from(p),
-        UnitQuaternion::from_rotation_matrix(&rot),
-    )
+    let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), th1)
+        * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), FRAC_PI_2)
+        * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), planar.lep_link_angle_rad)
+        * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), -FRAC_PI_2);
+    Isometry3::from_parts(Translation3::from(p), rot)
 }
 
 /// The LEP position in the leg base frame (the translation of [`fk_leg`], cheaper).
