@@ -13,7 +13,7 @@ pub mod time;
 pub mod vehicle;
 
 pub use hydro::HydroParams;
-pub use leg::{JointLimits, LegGeometry, LegJoints, Posture};
+pub use leg::{BodyGeometry, HullGeometry, JointLimits, LegGeometry, LegJoints, Posture};
 pub use pose::{wrap_angle, Pose2, Twist2};
 pub use thruster::{PropulsionGeometry, PwmParams, ThrusterParams};
 pub use time::{Period, SimTime};

@@ -6,7 +6,7 @@
 
 use crate::config::{self, check_positive, check_range, ConfigError, RangeError, Validate};
 use crate::model::hydro::HydroParams;
-use crate::model::leg::{JointLimits, LegGeometry};
+use crate::model::leg::{BodyGeometry, HullGeometry, JointLimits, LegGeometry};
 use crate::model::thruster::{PropulsionGeometry, ThrusterParams};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -33,6 +33,10 @@ pub struct VehicleParams {
     pub leg: LegGeometry,
     /// Joint limits.
     pub joint_limits: JointLimits,
+    /// Outrigger hull dimensions (assumed; the paper gives none).
+    pub hull: HullGeometry,
+    /// Central body dimensions (assumed; the paper gives none).
+    pub body: BodyGeometry,
     /// Joint actuator limits.
     pub actuators: ActuatorParams,
     /// Thruster limits and PWM mapping.
@@ -53,6 +57,8 @@ impl Default for VehicleParams {
             max_yaw_rate_radps: PI / 3.0,
             leg: LegGeometry::default(),
             joint_limits: JointLimits::default(),
+            hull: HullGeometry::default(),
+            body: BodyGeometry::default(),
             actuators: ActuatorParams::default(),
             thruster: ThrusterParams::default(),
             propulsion: PropulsionGeometry::default(),
@@ -90,6 +96,8 @@ impl Validate for VehicleParams {
         self.joint_limits
             .validate()
             .map_err(|e| e.within("joint_limits"))?;
+        self.hull.validate().map_err(|e| e.within("hull"))?;
+        self.body.validate().map_err(|e| e.within("body"))?;
         self.actuators
             .validate()
             .map_err(|e| e.within("actuators"))?;
