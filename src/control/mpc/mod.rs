@@ -6,7 +6,7 @@
 //! paper solves the nonlinear problem with CasADi; here each step linearises the Euler map
 //! along the previous plan shifted by one step (`eta_e`, `v` both shifted; the cold start
 //! linearises at zero error with `v = v_d`, where the map is exact), which gives a
-//! time-varying affine model and a convex QP (see [`qp`](self) layout docs in the source):
+//! time-varying affine model and a convex QP (its layout is described in `qp.rs`):
 //!
 //! `min sum_{k<N} eta_ek^T Q eta_ek + v_k^T Qv v_k + eta_eN^T QN eta_eN (+ slack cost)`
 //! subject to the affine model, hard bounds on `v_k` and soft bounds on `eta_ek`
