@@ -23,7 +23,14 @@ pub struct RefPoint {
     /// Desired pose `eta_d` in the inertial frame.
     pub pose: Pose2,
     /// Desired velocity `v_d` in the desired body frame.
-    pub velocity: Twist2,
+    pub twist: Twist2,
+}
+
+impl RefPoint {
+    /// A reference point from a desired pose and its desired body-frame velocity.
+    pub fn new(pose: Pose2, twist: Twist2) -> Self {
+        Self { pose, twist }
+    }
 }
 
 /// An error building a reference.
@@ -105,7 +112,7 @@ fn ref_from_motion(
     let v = -s * vel.x + c * vel.y;
     RefPoint {
         pose: Pose2::new(p.x, p.y, wrap_angle(yaw)),
-        velocity: Twist2::new(u, v, yaw_rate),
+        twist: Twist2::new(u, v, yaw_rate),
     }
 }
 
@@ -162,7 +169,7 @@ impl Trajectory for LinearMove {
         if self.duration_s <= 0.0 {
             return RefPoint {
                 pose: self.to,
-                velocity: Twist2::default(),
+                twist: Twist2::default(),
             };
         }
         let t = t_s.clamp(0.0, self.duration_s);
@@ -180,7 +187,7 @@ impl Trajectory for LinearMove {
         let (sn, c) = yaw.sin_cos();
         RefPoint {
             pose: Pose2::new(p.x, p.y, yaw),
-            velocity: Twist2::new(c * vel.x + sn * vel.y, -sn * vel.x + c * vel.y, rate),
+            twist: Twist2::new(c * vel.x + sn * vel.y, -sn * vel.x + c * vel.y, rate),
         }
     }
 
@@ -464,7 +471,7 @@ mod tests {
             let d = (b.position() - a.position()) / (2.0 * h);
             let dyaw = wrap_angle(b.yaw_rad - a.yaw_rad) / (2.0 * h);
             let (s, c) = r.pose.yaw_rad.sin_cos();
-            let v = r.velocity;
+            let v = r.twist;
             let world = Vector2::new(c * v.u_mps - s * v.v_mps, s * v.u_mps + c * v.v_mps);
             assert!((world - d).norm() < tol, "t = {t}: {world:?} vs {d:?}");
             assert!(
@@ -502,7 +509,7 @@ mod tests {
         for k in 0..100 {
             let r = c.sample(k as f64 * 1.7);
             assert!(((r.pose.position() - Vector2::new(3.0, 3.0)).norm() - 1.2).abs() < 1e-12);
-            assert!((r.velocity.as_vector().xy().norm() - 0.06).abs() < 1e-12);
+            assert!((r.twist.as_vector().xy().norm() - 0.06).abs() < 1e-12);
             assert_eq!(r.pose.yaw_rad, 0.5);
         }
         check_feed_forward(&c, 1e-7);
@@ -510,8 +517,8 @@ mod tests {
         check_feed_forward(&tangent, 1e-7);
         // Along the tangent the whole speed is surge and the yaw rate is V / R.
         let r = tangent.sample(2.0);
-        assert!((r.velocity.u_mps - 0.5).abs() < 1e-12 && r.velocity.v_mps.abs() < 1e-12);
-        assert!((r.velocity.r_radps - 0.5).abs() < 1e-12);
+        assert!((r.twist.u_mps - 0.5).abs() < 1e-12 && r.twist.v_mps.abs() < 1e-12);
+        assert!((r.twist.r_radps - 0.5).abs() < 1e-12);
     }
 
     #[test]
@@ -577,11 +584,11 @@ mod tests {
         assert!((p.sample(4.0).pose.position() - pts[1]).norm() < 1e-12);
         let end = p.sample(100.0);
         assert!((end.pose.position() - pts[3]).norm() < 1e-12);
-        assert_eq!(end.velocity, Twist2::default());
+        assert_eq!(end.twist, Twist2::default());
         // On the second leg the tangent heading is north and the motion is pure surge.
         let r = p.sample(5.0);
         assert!((r.pose.yaw_rad - PI / 2.0).abs() < 1e-12);
-        assert!((r.velocity.u_mps - 0.5).abs() < 1e-12);
+        assert!((r.twist.u_mps - 0.5).abs() < 1e-12);
         assert_eq!(
             Polyline::new(&pts[1..3], 0.5, HeadingMode::Tangent).unwrap_err(),
             ReferenceError::TooFewWaypoints(1)
@@ -600,11 +607,11 @@ mod tests {
         assert!((m.duration_s() - 5.0).abs() < 1e-12);
         let mid = m.sample(2.5);
         assert!((mid.pose.position() - Vector2::new(0.15, 0.2)).norm() < 1e-12);
-        assert!((mid.velocity.as_vector().xy().norm() - 0.1).abs() < 1e-12);
-        assert!((mid.velocity.r_radps - 0.2).abs() < 1e-12);
+        assert!((mid.twist.as_vector().xy().norm() - 0.1).abs() < 1e-12);
+        assert!((mid.twist.r_radps - 0.2).abs() < 1e-12);
         let end = m.sample(9.0);
         assert_eq!(end.pose, Pose2::new(0.3, 0.4, 1.0));
-        assert_eq!(end.velocity, Twist2::default());
+        assert_eq!(end.twist, Twist2::default());
         assert!(LinearMove::new(Pose2::default(), Pose2::default(), 0.0, 1.0).is_err());
     }
 

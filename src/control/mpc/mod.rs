@@ -48,7 +48,7 @@ pub mod settings;
 pub use settings::{FallbackMode, MpcSettings, SoftStateBounds, UpdateMode};
 
 use crate::config::{RangeError, Validate};
-use crate::model::{Pose2, Twist2};
+use crate::model::Pose2;
 use clarabel::solver::{
     DefaultSettings, DefaultSolver, IPSolver, SolverJSONReadWrite, SolverStatus,
 };
@@ -57,22 +57,7 @@ use nalgebra::{Vector2, Vector3};
 use qp::QpData;
 use std::path::PathBuf;
 
-/// One point of the reference trajectory: the desired pose `eta_d` and the desired body
-/// velocity `v_d` at a sampling instant.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct RefPoint {
-    /// Desired pose in frame `a`.
-    pub pose: Pose2,
-    /// Desired velocity, in the desired body frame.
-    pub twist: Twist2,
-}
-
-impl RefPoint {
-    /// Builds a reference point.
-    pub fn new(pose: Pose2, twist: Twist2) -> Self {
-        Self { pose, twist }
-    }
-}
+pub use crate::control::reference::RefPoint;
 
 /// Why a step did not apply a fresh solution.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
