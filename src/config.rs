@@ -260,10 +260,17 @@ mod tests {
     }
 }
 
+/// Radians to degrees, rounded to 1e-9 degree so that written files read `-30.0`, not
+/// `-29.999999999999996`.
+fn round_deg(rad: f64) -> f64 {
+    (rad.to_degrees() * 1e9).round() / 1e9
+}
+
 /// serde adapter for a `[lo, hi]` pair of angles written in degrees in YAML and held in
 /// radians in memory: use as `#[serde(with = "crate::config::deg_pair")]` on a field whose
 /// YAML name ends in `_deg`.
 pub mod deg_pair {
+    use super::round_deg;
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
     /// Serializes a radian pair as degrees.
@@ -271,7 +278,7 @@ pub mod deg_pair {
     /// # Errors
     /// Whatever the serializer reports.
     pub fn serialize<S: Serializer>(value: &[f64; 2], serializer: S) -> Result<S::Ok, S::Error> {
-        [value[0].to_degrees(), value[1].to_degrees()].serialize(serializer)
+        [round_deg(value[0]), round_deg(value[1])].serialize(serializer)
     }
 
     /// Deserializes a degree pair into radians.
@@ -294,7 +301,7 @@ pub mod deg {
     /// # Errors
     /// Whatever the serializer reports.
     pub fn serialize<S: Serializer>(value: &f64, serializer: S) -> Result<S::Ok, S::Error> {
-        serializer.serialize_f64(value.to_degrees())
+        serializer.serialize_f64(super::round_deg(*value))
     }
 
     /// Deserializes degrees into radians.

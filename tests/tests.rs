@@ -1,5 +1,6 @@
 //! Integration tests, compiled as one binary.
 
 mod allocation;
+mod cli;
 mod kinematics;
 mod mpc;

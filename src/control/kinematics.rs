@@ -650,7 +650,7 @@ pub fn sample_workspace(
 }
 
 /// The posture-dependent dimensions of the whole vehicle floating on calm water.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct PostureFigures {
     /// Extent along `Y_b` of body, legs and hulls, m.
     pub width_y_m: f64,
@@ -737,7 +737,7 @@ pub fn hull_clearance_m(params: &VehicleParams, posture: &Posture) -> f64 {
 }
 
 /// A closed interval `[min, max]` of a figure.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Range {
     /// Smallest value.
     pub min: f64,
@@ -765,7 +765,7 @@ impl Range {
 }
 
 /// The vehicle's reach, lift, width and height figures, by grid sampling over the joint box.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct KinematicFigures {
     /// Horizontal distance from the HEE axis to the LEP at zero joints (the paper's `l_b`), m.
     pub reach_at_zero_m: f64,

@@ -10,6 +10,7 @@
 //! - [`reference`]: interim targets and time-parametrised reference trajectories.
 
 pub mod allocation;
+pub mod figures;
 pub mod kinematics;
 pub mod mpc;
 pub mod pid;

@@ -4,8 +4,10 @@
 //! The paper gives the mass (25 kg) and the performance (0.8 m/s, pi/3 rad/s) but no
 //! hydrodynamic coefficients, so the damping is calibrated: with the thrust envelope of the
 //! fully-actuated mode, `X_max = 4 f_max cos(pi/4) = 28.28 N` and
-//! `N_max = 4 f_max (l_c + l_b) = 25.48 N m` (10 N thrusters, see
-//! [`crate::control::allocation`]), the steady state `d_lin U + d_quad U^2 = X_max` at
+//! `N_max = 4 f_max r_hull = 22.58 N m` (10 N thrusters at the hull moment arm
+//! `r_hull = 0.5646 m` that the leg kinematics give at zero joints; the paper's 0.637 m would
+//! give 25.48 N m; see [`crate::control::allocation`] and [`crate::control::kinematics`]), the
+//! steady state `d_lin U + d_quad U^2 = X_max` at
 //! `U = 0.8 m/s` and `d_lin R + d_quad R^2 = N_max` at `R = pi/3 rad/s` fixes one combination of
 //! each pair. We give the linear term a share `s = 0.2` of the drag at top speed (Otter-like
 //! small craft are dominated by quadratic drag at cruise):
@@ -14,8 +16,8 @@
 //! |---|---|---|
 //! | `d_u`, `d_v` | `s X_max / U` | 7.071 N s/m |
 //! | `d_uu`, `d_vv` | `(1 - s) X_max / U^2` | 35.355 N s^2/m^2 |
-//! | `d_r` | `s N_max / R` | 4.866 N m s |
-//! | `d_rr` | `(1 - s) N_max / R^2` | 18.588 N m s^2 |
+//! | `d_r` | `s N_max / R` | 4.313 N m s |
+//! | `d_rr` | `(1 - s) N_max / R^2` | 16.474 N m s^2 |
 //!
 //! Surge and sway share values because the X layout is symmetric about the body diagonals
 //! (its sway envelope equals its surge envelope). Added masses are taken as 20 % of the rigid
@@ -70,7 +72,8 @@ impl Default for HydroParams {
     fn default() -> Self {
         let share = 0.2;
         let x_max = 40.0 * std::f64::consts::FRAC_1_SQRT_2;
-        let n_max = 40.0 * 0.637;
+        // Fully-actuated hull moment arm from the leg forward kinematics at zero joints.
+        let n_max = 40.0 * 0.564553;
         let (u, r) = (0.8, std::f64::consts::PI / 3.0);
         Self {
             yaw_inertia_kgm2: 4.0,

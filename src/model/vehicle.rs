@@ -239,3 +239,35 @@ mod tests {
         assert!((v.joint_limits.kfe_rad[0] + PI / 6.0).abs() < 1e-12);
     }
 }
+
+#[cfg(test)]
+mod shipped_file {
+    use super::*;
+
+    /// The shipped vehicle file holds exactly the paper defaults (regenerate it with
+    /// `UPDATE_VEHICLE_YAML=1 cargo test shipped_vehicle_file`).
+    #[test]
+    fn shipped_vehicle_file_is_the_defaults() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/quadboat.yaml");
+        if std::env::var_os("UPDATE_VEHICLE_YAML").is_some() {
+            let body = serde_yaml::to_string(&VehicleParams::default()).unwrap();
+            let header = "# QuadBoat vehicle parameters: the paper's values where it gives them, documented\n\
+                          # assumptions elsewhere (see the field docs in src/model/). SI units; angles in\n\
+                          # radians unless the field name ends in _deg.\n";
+            std::fs::write(&path, format!("{header}{body}")).unwrap();
+        }
+        let loaded = VehicleParams::load(&path).unwrap();
+        let defaults = VehicleParams::default();
+        // Degrees round-trip through decimal text; compare the radian limits to 1e-12.
+        let lim = |v: &VehicleParams| {
+            let l = &v.joint_limits;
+            [l.hee_rad, l.hfe_rad, l.kfe_rad, l.aee_rad].concat()
+        };
+        for (a, b) in lim(&loaded).iter().zip(lim(&defaults)) {
+            assert!((a - b).abs() < 1e-12);
+        }
+        let mut same_limits = loaded.clone();
+        same_limits.joint_limits = defaults.joint_limits.clone();
+        assert_eq!(same_limits, defaults);
+    }
+}

@@ -230,7 +230,7 @@ mod tests {
             RigidBodyState::default(),
             60.0,
             0.005,
-            |_| Vector3::new(0.0, 0.0, 40.0 * 0.637),
+            |_| Vector3::new(0.0, 0.0, 40.0 * 0.564553),
             Vector2::zeros(),
         );
         assert!(

@@ -9,11 +9,11 @@
 
 use crate::config::Validate;
 use crate::control::allocation::{AllocationError, ThrusterLayout};
-use crate::model::{Posture, PropulsionGeometry, ThrusterParams};
+use crate::model::{Posture, PropulsionGeometry, ThrusterParams, VehicleParams};
 use nalgebra::{DMatrix, DVector, Matrix3x4};
 
 /// The largest pure wrench components (positive direction) within the thrust limits.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct ThrustEnvelope {
     /// Largest forward surge force with no sway force and no yaw moment, N.
     pub max_fx_n: f64,
@@ -24,7 +24,7 @@ pub struct ThrustEnvelope {
 }
 
 /// The envelopes of the paper's two modes.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct ModeEnvelopes {
     /// All joints at zero (X layout): [`Posture::fully_actuated`].
     pub fully_actuated: ThrustEnvelope,
@@ -59,7 +59,22 @@ impl ThrustEnvelope {
 }
 
 impl ModeEnvelopes {
-    /// The envelopes of the fully-actuated and underactuated modes of the paper's model.
+    /// The envelopes of the fully-actuated and underactuated modes with the hulls where the
+    /// leg kinematics put them ([`ThrusterLayout::from_kinematics`]).
+    ///
+    /// # Errors
+    /// [`AllocationError::Settings`] for out-of-range thruster limits.
+    pub fn kinematic(params: &VehicleParams) -> Result<Self, AllocationError> {
+        let zeta = &params.propulsion.zeta_rad;
+        let fully = ThrusterLayout::from_kinematics(params, &Posture::fully_actuated());
+        let under = ThrusterLayout::from_kinematics(params, &Posture::underactuated(zeta));
+        Ok(Self {
+            fully_actuated: ThrustEnvelope::of_layout(&fully, &params.thruster)?,
+            underactuated: ThrustEnvelope::of_layout(&under, &params.thruster)?,
+        })
+    }
+
+    /// The envelopes of the paper's simplified propulsion model in both modes.
     ///
     /// # Errors
     /// [`AllocationError::Settings`] for out-of-range thruster limits.

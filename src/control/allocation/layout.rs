@@ -7,7 +7,8 @@
 //! through [`paper_moment_arms_m`] for comparison; see there for where the two differ.
 
 use crate::control::allocation::AllocationError;
-use crate::model::{Posture, PropulsionGeometry};
+use crate::control::kinematics::{hull_pose_body, LegId};
+use crate::model::{Posture, PropulsionGeometry, VehicleParams};
 use nalgebra::{Matrix3x4, Vector2};
 use std::f64::consts::FRAC_PI_4;
 
@@ -75,6 +76,27 @@ impl ThrusterLayout {
             position_body_m[j] = geometry.l_c_m * Vector2::new(phi.cos(), phi.sin())
                 + geometry.l_b_m * Vector2::new(swing.cos(), swing.sin());
             direction_rad[j] = paper_thrust_direction_rad(geometry, posture, j);
+        }
+        Self {
+            position_body_m,
+            direction_rad,
+        }
+    }
+
+    /// The layout of the real leg geometry: each hull where the leg forward kinematics puts
+    /// it ([`crate::control::kinematics::hull_pose_body`], projected on the body plane) and
+    /// pushing along its hull axis. This is what the simulator applies and what the controller
+    /// allocates with; [`ThrusterLayout::paper`] is the paper's simplified model.
+    ///
+    /// With the D-H table's numbers the hulls sit 0.565 m from the centre at zero joints, not
+    /// the paper's `l_c + l_b = 0.637 m` (see [`crate::control::kinematics`]).
+    pub fn from_kinematics(params: &VehicleParams, posture: &Posture) -> Self {
+        let mut position_body_m = [Vector2::zeros(); 4];
+        let mut direction_rad = [0.0; 4];
+        for (j, leg) in LegId::ALL.iter().enumerate() {
+            let hull = hull_pose_body(params, *leg, &posture.legs[j]);
+            position_body_m[j] = hull.position_body_m.xy();
+            direction_rad[j] = hull.heading_rad;
         }
         Self {
             position_body_m,
@@ -165,6 +187,29 @@ pub fn paper_mapping_matrix(geometry: &PropulsionGeometry, posture: &Posture) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn kinematic_layout_keeps_the_papers_directions_and_signs() {
+        let params = VehicleParams::default();
+        let fa = ThrusterLayout::from_kinematics(&params, &Posture::fully_actuated());
+        let paper = ThrusterLayout::paper(&params.propulsion, &Posture::fully_actuated());
+        let arms = fa.moment_arm_m();
+        let paper_arms = paper.moment_arm_m();
+        for j in 0..4 {
+            assert!((fa.direction_rad[j] - paper.direction_rad[j]).abs() < 1e-12);
+            // Same sign pattern, shorter arm: the D-H leg reaches 0.565 m, not 0.637 m.
+            assert_eq!(arms[j].signum(), paper_arms[j].signum());
+            assert!((arms[j].abs() - 0.564553).abs() < 1e-6, "{}", arms[j]);
+        }
+        // The underactuated mode points every hull fore-aft.
+        let zeta = params.propulsion.zeta_rad;
+        let ua = ThrusterLayout::from_kinematics(&params, &Posture::underactuated(&zeta));
+        assert!(ua
+            .direction_rad
+            .iter()
+            .all(|d| d.sin().abs() < 1e-12 && d.cos() > 0.0));
+    }
+
     use crate::model::LegJoints;
 
     fn posture_all(hee_rad: f64, aee_rad: f64) -> Posture {
