@@ -33,5 +33,6 @@
 pub mod config;
 pub mod control;
 pub mod model;
+pub mod plant;
 pub mod sim;
 pub mod telemetry;

@@ -4,3 +4,4 @@ mod allocation;
 mod cli;
 mod kinematics;
 mod mpc;
+mod sim;

@@ -19,5 +19,6 @@ pub mod actuators;
 pub mod dynamics;
 pub mod environment;
 pub mod geometry;
+pub mod plant;
 pub mod sensors;
 pub mod world;
