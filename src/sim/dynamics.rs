@@ -105,9 +105,19 @@ impl Dynamics {
         tau: &Vector3<f64>,
         current_inertial: &Vector2<f64>,
     ) -> Vector3<f64> {
+        self.acceleration_sc(yaw_rad.sin_cos(), nu, tau, current_inertial)
+    }
+
+    /// [`Dynamics::acceleration`] with the heading's `(sin, cos)` already computed.
+    fn acceleration_sc(
+        &self,
+        (s, c): (f64, f64),
+        nu: &Vector3<f64>,
+        tau: &Vector3<f64>,
+        current_inertial: &Vector2<f64>,
+    ) -> Vector3<f64> {
         let h = &self.hydro;
         let m = self.mass_kg();
-        let (s, c) = yaw_rad.sin_cos();
         let nu_c = Vector3::new(
             c * current_inertial.x + s * current_inertial.y,
             -s * current_inertial.x + c * current_inertial.y,
@@ -142,7 +152,7 @@ impl Dynamics {
     ) -> [f64; 6] {
         let (s, c) = x[2].sin_cos();
         let nu = Vector3::new(x[3], x[4], x[5]);
-        let a = self.acceleration(x[2], &nu, tau, current_inertial);
+        let a = self.acceleration_sc((s, c), &nu, tau, current_inertial);
         [
             c * x[3] - s * x[4],
             s * x[3] + c * x[4],

@@ -177,10 +177,40 @@ pub struct WaveComponent {
     pub phase_rad: f64,
 }
 
-impl WaveComponent {
+/// A component with its trigonometry done once: the physics step evaluates every component
+/// several times a step, so only the one `sin`/`cos` of the phase remains per evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct WaveTerm {
+    omega: f64,
+    phase: f64,
+    /// Wave-number vector, rad/m.
+    k: Vector2<f64>,
+    /// Unit direction of travel.
+    dir: Vector2<f64>,
+    amplitude: f64,
+    /// `a w^2`: surface acceleration amplitude.
+    accel: f64,
+    /// `a k`: slope amplitude.
+    slope: f64,
+}
+
+impl WaveTerm {
+    fn new(c: &WaveComponent) -> Self {
+        let (s, co) = c.direction_rad.sin_cos();
+        let dir = Vector2::new(co, s);
+        Self {
+            omega: c.frequency_radps,
+            phase: c.phase_rad,
+            k: dir * c.wavenumber_radpm,
+            dir,
+            amplitude: c.amplitude_m,
+            accel: c.amplitude_m * c.frequency_radps * c.frequency_radps,
+            slope: c.amplitude_m * c.wavenumber_radpm,
+        }
+    }
+
     fn argument(&self, t_s: f64, p: &Vector2<f64>) -> f64 {
-        let (s, c) = self.direction_rad.sin_cos();
-        self.frequency_radps * t_s - self.wavenumber_radpm * (c * p.x + s * p.y) + self.phase_rad
+        self.omega * t_s - self.k.dot(p) + self.phase
     }
 }
 
@@ -255,17 +285,47 @@ pub struct Environment {
     rng: ChaCha8Rng,
     current_wander: Vector2<f64>,
     gust_mps: f64,
+    current_process: GaussMarkov,
+    gust_process: GaussMarkov,
     waves: Vec<WaveComponent>,
+    terms: Vec<WaveTerm>,
 }
 
-/// Exact discretisation of a first-order Gauss-Markov process over `dt_s`.
-fn gauss_markov_step(x: f64, sigma: f64, tau_s: f64, dt_s: f64, rng: &mut ChaCha8Rng) -> f64 {
-    if sigma <= 0.0 {
-        return 0.0;
+/// Exact discretisation of a first-order Gauss-Markov process over a fixed step:
+/// `x' = a x + sigma sqrt(1 - a^2) w` with `a = exp(-dt / tau)`, the coefficients computed
+/// once per step length.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct GaussMarkov {
+    sigma: f64,
+    tau_s: f64,
+    dt_s: f64,
+    a: f64,
+    b: f64,
+}
+
+impl GaussMarkov {
+    fn new(sigma: f64, tau_s: f64) -> Self {
+        Self {
+            sigma,
+            tau_s,
+            dt_s: f64::NAN,
+            a: 0.0,
+            b: 0.0,
+        }
     }
-    let a = (-dt_s / tau_s).exp();
-    let w: f64 = StandardNormal.sample(rng);
-    a * x + sigma * (1.0 - a * a).sqrt() * w
+
+    fn step(&mut self, x: f64, dt_s: f64, rng: &mut ChaCha8Rng) -> f64 {
+        if self.sigma <= 0.0 {
+            return 0.0;
+        }
+        if dt_s != self.dt_s {
+            self.dt_s = dt_s;
+            self.a = (-dt_s / self.tau_s).exp();
+            self.b = self.sigma * (1.0 - self.a * self.a).sqrt();
+        }
+        let w: f64 = StandardNormal.sample(rng);
+        self.a * x + self.b * w
+    }
 }
 
 impl Environment {
@@ -277,13 +337,28 @@ impl Environment {
         let mut normal = || -> f64 { StandardNormal.sample(&mut rng) };
         let current_wander = Vector2::new(normal(), normal()) * params.current.variation_sigma_mps;
         let gust_mps = normal() * params.wind.gust_sigma_mps;
+        let terms = waves.iter().map(WaveTerm::new).collect();
+        let current_process = GaussMarkov::new(
+            params.current.variation_sigma_mps,
+            params.current.variation_tau_s,
+        );
+        let gust_process = GaussMarkov::new(params.wind.gust_sigma_mps, params.wind.gust_tau_s);
         Self {
             params,
             rng,
             current_wander,
             gust_mps,
+            current_process,
+            gust_process,
             waves,
+            terms,
         }
+    }
+
+    /// Replaces the sea by these components (for a recorded or hand-made sea).
+    pub fn set_waves(&mut self, waves: Vec<WaveComponent>) {
+        self.terms = waves.iter().map(WaveTerm::new).collect();
+        self.waves = waves;
     }
 
     /// The parameters.
@@ -299,24 +374,12 @@ impl Environment {
     /// Advances the random processes (gusts, current wander) by `dt_s`. Call once per physics
     /// step; forces within the step hold them.
     pub fn advance(&mut self, dt_s: f64) {
-        let c = &self.params.current;
         for i in 0..2 {
-            self.current_wander[i] = gauss_markov_step(
-                self.current_wander[i],
-                c.variation_sigma_mps,
-                c.variation_tau_s,
-                dt_s,
-                &mut self.rng,
-            );
+            self.current_wander[i] =
+                self.current_process
+                    .step(self.current_wander[i], dt_s, &mut self.rng);
         }
-        let w = &self.params.wind;
-        self.gust_mps = gauss_markov_step(
-            self.gust_mps,
-            w.gust_sigma_mps,
-            w.gust_tau_s,
-            dt_s,
-            &mut self.rng,
-        );
+        self.gust_mps = self.gust_process.step(self.gust_mps, dt_s, &mut self.rng);
     }
 
     /// The current's velocity in the inertial frame, m/s.
@@ -345,9 +408,9 @@ impl Environment {
 
     /// Surface elevation at `p` (inertial), m.
     pub fn wave_elevation(&self, t_s: f64, p: &Vector2<f64>) -> f64 {
-        self.waves
+        self.terms
             .iter()
-            .map(|c| c.amplitude_m * c.argument(t_s, p).cos())
+            .map(|c| c.amplitude * c.argument(t_s, p).cos())
             .sum()
     }
 
@@ -362,10 +425,8 @@ impl Environment {
     ) -> Vector3<f64> {
         let p = state.pose.position();
         let mut acc = Vector2::zeros();
-        for c in &self.waves {
-            let (s, co) = c.direction_rad.sin_cos();
-            let a = c.amplitude_m * c.frequency_radps.powi(2) * c.argument(t_s, &p).sin();
-            acc += Vector2::new(co, s) * a;
+        for c in &self.terms {
+            acc += c.dir * (c.accel * c.argument(t_s, &p).sin());
         }
         let (s, c) = state.pose.yaw_rad.sin_cos();
         let acc_body = Vector2::new(c * acc.x + s * acc.y, -s * acc.x + c * acc.y);
@@ -380,11 +441,9 @@ impl Environment {
     pub fn wave_motion(&self, t_s: f64, state: &RigidBodyState) -> WaveMotion {
         let p = state.pose.position();
         let mut slope = Vector2::zeros();
-        for c in &self.waves {
-            let (s, co) = c.direction_rad.sin_cos();
+        for c in &self.terms {
             // d/dx of a cos(w t - k (x cos b + y sin b) + phi) = a k sin(...) cos b.
-            let g = c.amplitude_m * c.wavenumber_radpm * c.argument(t_s, &p).sin();
-            slope += Vector2::new(co, s) * g;
+            slope += c.dir * (c.slope * c.argument(t_s, &p).sin());
         }
         let (s, c) = state.pose.yaw_rad.sin_cos();
         let slope_x_body = c * slope.x + s * slope.y;
@@ -413,12 +472,15 @@ pub fn wind_wrench(
     if v2 == 0.0 {
         return Vector3::zeros();
     }
-    let gamma = -v_rw.atan2(u_rw);
+    // gamma = -atan2(v_rw, u_rw), so cos(gamma) = u_rw / V and sin(gamma) = -v_rw / V: no
+    // trigonometry needed in the physics loop.
+    let speed = v2.sqrt();
+    let (cos_g, sin_g) = (u_rw / speed, -v_rw / speed);
     let q = 0.5 * air_density_kgpm3 * v2;
     Vector3::new(
-        -q * hydro.wind_cx * gamma.cos() * hydro.frontal_area_m2,
-        q * hydro.wind_cy * gamma.sin() * hydro.lateral_area_m2,
-        q * hydro.wind_cn * (2.0 * gamma).sin() * hydro.lateral_area_m2 * hydro.wind_length_m,
+        -q * hydro.wind_cx * cos_g * hydro.frontal_area_m2,
+        q * hydro.wind_cy * sin_g * hydro.lateral_area_m2,
+        q * hydro.wind_cn * 2.0 * sin_g * cos_g * hydro.lateral_area_m2 * hydro.wind_length_m,
     )
 }
 
@@ -527,7 +589,7 @@ mod tests {
             phase_rad: 0.0,
         };
         let mut env = Environment::new(EnvironmentParams::default(), 1);
-        env.waves = vec![comp];
+        env.set_waves(vec![comp]);
         let h = HydroParams::default();
         let t = 0.3;
         let f = env.wave_wrench_body(t, &still(), 25.0, &h);

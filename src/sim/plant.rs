@@ -115,7 +115,14 @@ pub struct SimPlant {
     active_contacts: Vec<Collision>,
     collisions: Vec<CollisionEvent>,
     carried: Option<usize>,
+    wave_wrench: Vector3<f64>,
 }
+
+/// The first-order wave force is refreshed at this period and held in between (evaluated at
+/// the middle of each hold). Waves here have periods of 0.5 s and more, so 20 ms holds change
+/// the force by under 1 % of its amplitude, and the sea's tens of sines leave the 200 Hz
+/// physics loop.
+const WAVE_FORCE_PERIOD: Period = Period(20_000_000);
 
 /// Derives independent stream seeds from one run seed (SplitMix64 finaliser), so that adding
 /// a random source never shifts another's stream.
@@ -164,6 +171,7 @@ impl SimPlant {
             active_contacts: Vec::new(),
             collisions: Vec::new(),
             carried: None,
+            wave_wrench: Vector3::zeros(),
             vehicle,
         })
     }
@@ -281,13 +289,15 @@ impl SimPlant {
             self.footprint = footprint(&self.vehicle, &self.layout_posture);
         }
         let tau_thrusters = self.mapping * Vector4::from(self.thrusters.thrust_n());
-        // Waves vary over seconds: one evaluation at mid-step serves all RK4 stages.
-        let tau_waves = self.environment.wave_wrench_body(
-            t + 0.5 * dt,
-            &self.state,
-            self.dynamics.mass_kg(),
-            &self.vehicle.hydro,
-        );
+        if self.time.0 % WAVE_FORCE_PERIOD.0 < self.period.0 {
+            self.wave_wrench = self.environment.wave_wrench_body(
+                t + 0.5 * WAVE_FORCE_PERIOD.as_secs_f64(),
+                &self.state,
+                self.dynamics.mass_kg(),
+                &self.vehicle.hydro,
+            );
+        }
+        let tau_waves = self.wave_wrench;
         let current = self.environment.current_inertial();
         let env = &self.environment;
         let hydro = &self.vehicle.hydro;

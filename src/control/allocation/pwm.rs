@@ -19,7 +19,7 @@ pub fn duty_from_thrust(thruster: &ThrusterParams, thrust_n: f64) -> f64 {
     if thrust_n.is_nan() || thrust_n == 0.0 {
         return neutral;
     }
-    let inverse_curve = |ratio: f64| ratio.clamp(0.0, 1.0).powf(1.0 / pwm.curve_exponent);
+    let inverse_curve = |ratio: f64| shape(ratio, 1.0 / pwm.curve_exponent);
     if thrust_n > 0.0 {
         let s = inverse_curve(thrust_n / thruster.max_forward_n);
         neutral + db + s * (pwm.duty_full_forward_pct - neutral - db)
@@ -39,7 +39,7 @@ pub fn thrust_from_duty(thruster: &ThrusterParams, duty_pct: f64) -> f64 {
     let duty = duty_pct.clamp(pwm.duty_full_reverse_pct, pwm.duty_full_forward_pct);
     let neutral = pwm.duty_neutral_pct;
     let db = pwm.deadband_pct;
-    let curve = |s: f64| s.clamp(0.0, 1.0).powf(pwm.curve_exponent);
+    let curve = |s: f64| shape(s, pwm.curve_exponent);
     if duty > neutral + db {
         let s = (duty - neutral - db) / (pwm.duty_full_forward_pct - neutral - db);
         thruster.max_forward_n * curve(s)
@@ -48,5 +48,16 @@ pub fn thrust_from_duty(thruster: &ThrusterParams, duty_pct: f64) -> f64 {
         -thruster.max_reverse_n * curve(s)
     } else {
         0.0
+    }
+}
+
+/// `x^exponent` on `[0, 1]` (clamped), without a `powf` for the common linear curve: the
+/// simulator maps four duty cycles every physics step.
+fn shape(x: f64, exponent: f64) -> f64 {
+    let x = x.clamp(0.0, 1.0);
+    if exponent == 1.0 {
+        x
+    } else {
+        x.powf(exponent)
     }
 }
