@@ -367,3 +367,58 @@ fn same_seed_same_bits_with_every_disturbance_on() {
     let (c, _) = run(18);
     assert_ne!(a, c, "another seed, another sea");
 }
+
+#[test]
+fn joint_pids_drive_the_servos_to_an_ik_posture() {
+    use quadboat::control::kinematics::{leg_end_body, LegId};
+    use quadboat::control::pid::{Pid, PidConfig, PidGains};
+    let params = VehicleParams::default();
+    let mut sim = SimPlant::new(
+        params.clone(),
+        open_water(),
+        Pose2::default(),
+        Posture::fully_actuated(),
+        4,
+    )
+    .unwrap();
+    // Lower leg 1's end point by 5 cm and pull it 3 cm in.
+    let start = leg_end_body(&params, LegId::L1, &LegJoints::default());
+    let goal_body = start + nalgebra::Vector3::new(-0.02, 0.02, -0.05);
+    let goal = quadboat::control::kinematics::ik_leg_body(
+        &params,
+        LegId::L1,
+        &goal_body,
+        0.0,
+        &LegJoints::default(),
+    )
+    .unwrap();
+    // Rate commands from position PIDs (1/s gains: a 0.2 s time constant before the
+    // actuators' speed limits take over).
+    let gains = PidGains {
+        kp: 5.0,
+        ki: 0.5,
+        kd: 0.0,
+    };
+    let mut pids: Vec<Pid> = (0..4).map(|_| Pid::new(PidConfig::new(gains))).collect();
+    let dt = 0.02;
+    for k in 1..=400 {
+        let q = sim.sense().joints.legs[0];
+        let now = [q.hee_rad, q.hfe_rad, q.kfe_rad, q.aee_rad];
+        let want = [goal.hee_rad, goal.hfe_rad, goal.kfe_rad, goal.aee_rad];
+        let r: Vec<f64> = (0..4)
+            .map(|i| pids[i].update(want[i], now[i], dt))
+            .collect();
+        let mut c = Commands::stop();
+        c.joint_rates[0] = LegJoints::new(r[0], r[1], r[2], r[3]);
+        sim.actuate(&c);
+        sim.advance_to(SimTime::from_secs_f64(k as f64 * dt))
+            .unwrap();
+    }
+    let reached = leg_end_body(&params, LegId::L1, &sim.posture().legs[0]);
+    // Within the encoders' resolution (2 pi / 4096 rad over ~0.5 m of leg: ~1 mm).
+    assert!(
+        (reached - goal_body).norm() < 1.5e-3,
+        "{}",
+        (reached - goal_body).norm()
+    );
+}
