@@ -15,3 +15,4 @@ pub mod kinematics;
 pub mod mpc;
 pub mod pid;
 pub mod reference;
+pub mod velocity;
