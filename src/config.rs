@@ -192,42 +192,117 @@ pub fn parse_yaml<T: DeserializeOwned + Validate>(
     Ok(value)
 }
 
-/// Finds the 1-based (line, column) of a dotted field path such as `leg.a1_m` or
-/// `joint_limits.hee_deg[1]` in block-style YAML: each segment must be a key nested (by
-/// indentation) under the previous one. A trailing `[i]` is located at the key. Returns
-/// `None` if the path is not written in the file (a default value is then at fault).
-pub fn locate_field(text: &str, path: &str) -> Option<(usize, usize)> {
-    let mut segments = path.split('.').map(|s| s.split('[').next().unwrap_or(s));
-    let mut want = segments.next()?;
-    let mut parent_indent: Option<usize> = None;
+/// One meaningful line of block-style YAML, for [`locate_field`].
+struct YamlLine {
+    /// 1-based line number.
+    number: usize,
+    /// Column of the first character (0-based).
+    indent: usize,
+    /// The line starts a list item (`- `).
+    dash: bool,
+    /// The mapping key on the line, if any (after a `- `).
+    key: Option<String>,
+    /// Column where the key (or the item's content) starts (0-based).
+    content_col: usize,
+}
+
+fn yaml_lines(text: &str) -> Vec<YamlLine> {
+    let mut out = Vec::new();
     for (index, raw) in text.lines().enumerate() {
         let line = raw.split(" #").next().unwrap_or(raw);
         let trimmed = line.trim_start();
-        if trimmed.is_empty() || trimmed.starts_with('#') {
+        if trimmed.is_empty() || trimmed.starts_with('#') || trimmed.starts_with("---") {
             continue;
         }
         let indent = line.len() - trimmed.len();
-        if let Some(p) = parent_indent {
-            if indent <= p {
-                // Left the parent's block without finding the key.
-                return None;
+        let (dash, content) = match trimmed.strip_prefix("- ") {
+            Some(rest) => (true, rest.trim_start()),
+            None => (trimmed == "-", trimmed),
+        };
+        let content_col = indent + (trimmed.len() - content.len());
+        let key = content
+            .split_once(':')
+            .filter(|(k, v)| {
+                !k.contains(['[', '{', '"', '\'']) || v.is_empty() || k.starts_with('"')
+            })
+            .map(|(k, _)| k.trim().trim_matches('"').to_string());
+        out.push(YamlLine {
+            number: index + 1,
+            indent,
+            dash,
+            key,
+            content_col,
+        });
+    }
+    out
+}
+
+/// Parses `name[3]` into `("name", Some(3))`.
+fn split_index(segment: &str) -> (&str, Option<usize>) {
+    match segment.split_once('[') {
+        Some((name, rest)) => (name, rest.trim_end_matches(']').parse().ok()),
+        None => (segment, None),
+    }
+}
+
+fn locate_in(
+    lines: &[YamlLine],
+    range: std::ops::Range<usize>,
+    parent_col: Option<usize>,
+    segments: &[&str],
+) -> Option<(usize, usize)> {
+    let (name, index) = split_index(segments.first()?);
+    let found = range.clone().find(|&i| {
+        lines[i].key.as_deref() == Some(name) && parent_col.is_none_or(|p| lines[i].content_col > p)
+    })?;
+    let key = &lines[found];
+    let here = (key.number, key.content_col + 1);
+    let block_end = (found + 1..range.end)
+        .find(|&j| {
+            lines[j].content_col <= key.content_col
+                && !(lines[j].dash && lines[j].indent >= key.content_col)
+        })
+        .unwrap_or(range.end);
+    let block = found + 1..block_end;
+    let rest = &segments[1..];
+    match index {
+        None if rest.is_empty() => Some(here),
+        None => locate_in(lines, block, Some(key.content_col), rest).or(Some(here)),
+        Some(k) => {
+            let dash_indent = block
+                .clone()
+                .filter(|&j| lines[j].dash)
+                .map(|j| lines[j].indent)
+                .min();
+            let Some(d) = dash_indent else {
+                return Some(here);
+            };
+            let items: Vec<usize> = block
+                .clone()
+                .filter(|&j| lines[j].dash && lines[j].indent == d)
+                .collect();
+            let Some(&start) = items.get(k) else {
+                return Some(here);
+            };
+            let end = items.get(k + 1).copied().unwrap_or(block.end);
+            if rest.is_empty() {
+                return Some((lines[start].number, lines[start].indent + 1));
             }
-        }
-        let key = trimmed.trim_start_matches("- ");
-        let key_col = indent + (trimmed.len() - key.len());
-        if let Some((k, _)) = key.split_once(':') {
-            if k.trim().trim_matches('"') == want {
-                match segments.next() {
-                    Some(next) => {
-                        want = next;
-                        parent_indent = Some(indent);
-                    }
-                    None => return Some((index + 1, key_col + 1)),
-                }
-            }
+            locate_in(lines, start..end, Some(d), rest).or(Some((lines[start].number, d + 1)))
         }
     }
-    None
+}
+
+/// Finds the 1-based (line, column) of a dotted field path such as `leg.a1_m`,
+/// `joint_limits.hee_deg[1]` or `steps[2].track.speed_mps` in block-style YAML. Each segment
+/// must be a key nested (by indentation) under the previous one; `[i]` selects the i-th item
+/// of a block list (a flow list `[a, b]` is located at its key). When the full path is not
+/// written (a default value is at fault), the deepest part that is written is returned, and
+/// `None` when not even the first key is.
+pub fn locate_field(text: &str, path: &str) -> Option<(usize, usize)> {
+    let lines = yaml_lines(text);
+    let segments: Vec<&str> = path.split('.').collect();
+    locate_in(&lines, 0..lines.len(), None, &segments)
 }
 
 #[cfg(test)]
@@ -243,8 +318,30 @@ mod tests {
         assert_eq!(locate_field(DOC, "leg.a1_m"), Some((3, 3)));
         assert_eq!(locate_field(DOC, "leg.inner.z_m"), Some((5, 5)));
         assert_eq!(locate_field(DOC, "thruster.a1_m"), Some((7, 3)));
-        assert_eq!(locate_field(DOC, "leg.missing"), None);
+        // A path not written is located at its deepest written part.
+        assert_eq!(locate_field(DOC, "leg.missing"), Some((2, 1)));
+        assert_eq!(locate_field(DOC, "absent.x"), None);
         assert_eq!(locate_field(DOC, "leg.inner.z_m[0]"), Some((5, 5)));
+    }
+
+    #[test]
+    fn locates_list_items_in_both_indent_styles() {
+        let doc = "name: m\nsteps:\n  - name: a\n    wait:\n      duration_s: 1\n  - name: b\n    track:\n      speed_mps: -1\n      points_m: [[0, 0], [1, 1]]\nlimits:\n  max_duration_s: 5\n";
+        assert_eq!(locate_field(doc, "steps[1].track.speed_mps"), Some((8, 7)));
+        assert_eq!(locate_field(doc, "steps[0].wait.duration_s"), Some((5, 7)));
+        assert_eq!(locate_field(doc, "steps[1].name"), Some((6, 5)));
+        assert_eq!(locate_field(doc, "steps[1]"), Some((6, 3)));
+        assert_eq!(
+            locate_field(doc, "steps[1].track.points_m[1]"),
+            Some((9, 7))
+        );
+        assert_eq!(locate_field(doc, "limits.max_duration_s"), Some((11, 3)));
+        // Compact style: the dashes at the key's own indentation.
+        let compact = "steps:\n- name: a\n  wait: {duration_s: 1}\n- name: b\n  timeout_s: -2\n";
+        assert_eq!(locate_field(compact, "steps[1].timeout_s"), Some((5, 3)));
+        assert_eq!(locate_field(compact, "steps[0].wait"), Some((3, 3)));
+        // An index past the end points at the list's key.
+        assert_eq!(locate_field(compact, "steps[5].name"), Some((1, 1)));
     }
 
     #[test]
