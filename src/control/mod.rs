@@ -14,5 +14,6 @@ pub mod figures;
 pub mod kinematics;
 pub mod mpc;
 pub mod pid;
+pub mod posture;
 pub mod reference;
 pub mod velocity;

@@ -1,0 +1,852 @@
+//! The mission file: what a user writes, checked at load time.
+//!
+//! A mission names the vehicle, the world it runs in, the localisation, the controller
+//! settings, where it starts and the steps it sequences. Every step has a `name`, an optional
+//! `timeout_s`, what to do `on_failure` (`abort`, `{retry: {times, from}}` or `{goto: step}`)
+//! and exactly one action key (`approach`, `track`, `posture`, `leg_track`, `teleop`, `wait`).
+//! Unknown fields are errors, and so are out-of-range numbers and dangling step or target
+//! names, each reported with the file, line and column.
+
+use crate::config::{check_positive, check_range, ConfigError, RangeError, Validate};
+use crate::control::mpc::MpcSettings;
+use crate::control::reference::{Circle, FigureEight, HeadingMode, Polyline, Trajectory};
+use crate::model::{Posture, VehicleParams};
+use crate::sim::environment::EnvironmentParams;
+use crate::sim::sensors::PoseFixParams;
+use crate::sim::world::{Boundary, Obstacle, TargetParams, WorldParams, Zone};
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A whole mission.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionSpec {
+    /// Name, used for the output directory and reports.
+    pub name: String,
+    /// Seed of every random source of the run.
+    #[serde(default)]
+    pub seed: u64,
+    /// A vehicle file, relative to the mission file (the paper's vehicle when absent).
+    #[serde(default)]
+    pub vehicle_file: Option<PathBuf>,
+    /// An inline vehicle (instead of `vehicle_file`).
+    #[serde(default)]
+    pub vehicle: Option<VehicleParams>,
+    /// The world: pool or open water, shore, environment, obstacles, targets.
+    #[serde(default)]
+    pub world: WorldSpec,
+    /// The pose fix.
+    #[serde(default)]
+    pub localization: PoseFixParams,
+    /// Controller rates and settings.
+    #[serde(default)]
+    pub control: ControlSpec,
+    /// The start pose and posture.
+    #[serde(default)]
+    pub start: StartSpec,
+    /// The steps, run in order.
+    pub steps: Vec<StepSpec>,
+    /// Abort conditions.
+    #[serde(default)]
+    pub limits: LimitsSpec,
+}
+
+/// The world section.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WorldSpec {
+    /// Pool (default 6 m x 6 m) or open water.
+    pub boundary: Boundary,
+    /// The shore zone.
+    pub shore: Option<Zone>,
+    /// Current, wind, waves.
+    pub environment: EnvironmentParams,
+    /// Obstacles.
+    pub obstacles: Vec<Obstacle>,
+    /// Floating targets.
+    pub targets: Vec<TargetParams>,
+}
+
+impl WorldSpec {
+    /// The simulator's world parameters.
+    pub fn world_params(&self) -> WorldParams {
+        WorldParams {
+            boundary: self.boundary.clone(),
+            shore: self.shore.clone(),
+            obstacles: self.obstacles.clone(),
+            targets: self.targets.clone(),
+        }
+    }
+}
+
+/// Rates and controller settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControlSpec {
+    /// Physics rate, Hz.
+    pub physics_rate_hz: f64,
+    /// Rate of the velocity and joint loops, Hz.
+    pub control_rate_hz: f64,
+    /// The MPC (its `ts_s` sets its rate).
+    pub mpc: MpcSettings,
+    /// Closed-loop time constant of the velocity loops, s.
+    pub velocity_time_constant_s: f64,
+    /// Proportional gain of the joint position loops, 1/s.
+    pub joint_kp_per_s: f64,
+    /// Integral gain of the joint position loops, 1/s^2.
+    pub joint_ki_per_s2: f64,
+}
+
+impl Default for ControlSpec {
+    fn default() -> Self {
+        Self {
+            physics_rate_hz: 200.0,
+            control_rate_hz: 50.0,
+            mpc: MpcSettings::default(),
+            velocity_time_constant_s: 0.3,
+            joint_kp_per_s: 5.0,
+            joint_ki_per_s2: 0.5,
+        }
+    }
+}
+
+/// A posture by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PostureMode {
+    /// Every joint at zero: the X layout.
+    #[default]
+    FullyActuated,
+    /// Hulls turned fore-aft.
+    Underactuated,
+}
+
+impl PostureMode {
+    /// The joint angles of the mode.
+    pub fn posture(self, vehicle: &VehicleParams) -> Posture {
+        match self {
+            Self::FullyActuated => Posture::fully_actuated(),
+            Self::Underactuated => Posture::underactuated(&vehicle.propulsion.zeta_rad),
+        }
+    }
+}
+
+/// Where the vehicle starts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StartSpec {
+    /// Position `[x, y]`, m.
+    pub position_m: [f64; 2],
+    /// Heading, radians (YAML: `yaw_deg`).
+    #[serde(rename = "yaw_deg", with = "crate::config::deg")]
+    pub yaw_rad: f64,
+    /// Starting posture.
+    pub posture: PostureMode,
+}
+
+impl Default for StartSpec {
+    fn default() -> Self {
+        Self {
+            position_m: [3.0, 3.0],
+            yaw_rad: 0.0,
+            posture: PostureMode::FullyActuated,
+        }
+    }
+}
+
+/// Abort conditions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LimitsSpec {
+    /// Longest mission, s.
+    pub max_duration_s: f64,
+    /// The vehicle's centre must stay inside this zone.
+    pub geofence: Option<Zone>,
+    /// Abort on the first collision.
+    pub abort_on_collision: bool,
+}
+
+impl Default for LimitsSpec {
+    fn default() -> Self {
+        Self {
+            max_duration_s: 900.0,
+            geofence: None,
+            abort_on_collision: true,
+        }
+    }
+}
+
+/// What a failed step leads to.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum OnFailure {
+    /// End the mission as failed.
+    #[default]
+    Abort,
+    /// Run again, up to `times` more times, starting from step `from` (this step when
+    /// absent); then abort.
+    Retry {
+        /// How many more tries.
+        times: u32,
+        /// The step to restart from.
+        #[serde(default)]
+        from: Option<String>,
+    },
+    /// Go on with the named step.
+    Goto(String),
+}
+
+/// One step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StepSpec {
+    /// Unique name.
+    pub name: String,
+    /// Longest the step may run, s (none: until done).
+    #[serde(default)]
+    pub timeout_s: Option<f64>,
+    /// What failure leads to.
+    #[serde(default)]
+    pub on_failure: OnFailure,
+    /// Drive to a standoff from a target or to a point.
+    #[serde(default)]
+    pub approach: Option<ApproachSpec>,
+    /// Follow a trajectory.
+    #[serde(default)]
+    pub track: Option<TrackSpec>,
+    /// Change posture.
+    #[serde(default)]
+    pub posture: Option<PostureSpec>,
+    /// Move one leg end point along a circle.
+    #[serde(default)]
+    pub leg_track: Option<LegTrackSpec>,
+    /// Timed velocity commands.
+    #[serde(default)]
+    pub teleop: Option<TeleopSpec>,
+    /// Hold position.
+    #[serde(default)]
+    pub wait: Option<WaitSpec>,
+}
+
+/// The action of a step, once checked.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepAction<'a> {
+    /// See [`ApproachSpec`].
+    Approach(&'a ApproachSpec),
+    /// See [`TrackSpec`].
+    Track(&'a TrackSpec),
+    /// See [`PostureSpec`].
+    Posture(&'a PostureSpec),
+    /// See [`LegTrackSpec`].
+    LegTrack(&'a LegTrackSpec),
+    /// See [`TeleopSpec`].
+    Teleop(&'a TeleopSpec),
+    /// See [`WaitSpec`].
+    Wait(&'a WaitSpec),
+}
+
+/// The action keys a step may hold.
+pub const ACTION_KEYS: [&str; 6] = [
+    "approach",
+    "track",
+    "posture",
+    "leg_track",
+    "teleop",
+    "wait",
+];
+
+impl StepSpec {
+    /// The step's one action, or `None` when it has none or several.
+    pub fn action(&self) -> Option<StepAction<'_>> {
+        let all = [
+            self.approach.as_ref().map(StepAction::Approach),
+            self.track.as_ref().map(StepAction::Track),
+            self.posture.as_ref().map(StepAction::Posture),
+            self.leg_track.as_ref().map(StepAction::LegTrack),
+            self.teleop.as_ref().map(StepAction::Teleop),
+            self.wait.as_ref().map(StepAction::Wait),
+        ];
+        let mut set = all.into_iter().flatten();
+        let first = set.next()?;
+        set.next().is_none().then_some(first)
+    }
+
+    /// The kind name of the step's action.
+    pub fn kind(&self) -> &'static str {
+        match self.action() {
+            Some(StepAction::Approach(_)) => "approach",
+            Some(StepAction::Track(_)) => "track",
+            Some(StepAction::Posture(_)) => "posture",
+            Some(StepAction::LegTrack(_)) => "leg_track",
+            Some(StepAction::Teleop(_)) => "teleop",
+            Some(StepAction::Wait(_)) => "wait",
+            None => "none",
+        }
+    }
+}
+
+/// Drive to a point, or to a standoff from a target, with pose feedback.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ApproachSpec {
+    /// A target's name (its initial position is used).
+    #[serde(default)]
+    pub target: Option<String>,
+    /// A point `[x, y]`, m (instead of a target).
+    #[serde(default)]
+    pub point_m: Option<[f64; 2]>,
+    /// Stop this far short of the target or point, m.
+    #[serde(default)]
+    pub standoff_m: f64,
+    /// Final heading, radians (YAML: `yaw_deg`); default: facing the goal from the start.
+    #[serde(default, rename = "yaw_deg", with = "opt_deg")]
+    pub yaw_rad: Option<f64>,
+    /// Cruise speed, m/s.
+    #[serde(default = "default_approach_speed")]
+    pub speed_mps: f64,
+    /// Position tolerance to finish, m.
+    #[serde(default = "default_tolerance_m")]
+    pub tolerance_m: f64,
+    /// Heading tolerance to finish, radians (YAML: `tolerance_deg`).
+    #[serde(
+        default = "default_tolerance_rad",
+        rename = "tolerance_deg",
+        with = "crate::config::deg"
+    )]
+    pub tolerance_rad: f64,
+}
+
+fn default_approach_speed() -> f64 {
+    0.2
+}
+fn default_tolerance_m() -> f64 {
+    0.05
+}
+fn default_tolerance_rad() -> f64 {
+    3f64.to_radians()
+}
+
+/// serde adapter for an optional angle in degrees.
+mod opt_deg {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(value: &Option<f64>, serializer: S) -> Result<S::Ok, S::Error> {
+        match value {
+            Some(v) => serializer.serialize_some(&v.to_degrees()),
+            None => serializer.serialize_none(),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(
+        deserializer: D,
+    ) -> Result<Option<f64>, D::Error> {
+        Ok(Option::<f64>::deserialize(deserializer)?.map(f64::to_radians))
+    }
+}
+
+/// A path shape.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum PathSpec {
+    /// A circle.
+    Circle {
+        /// Centre, m.
+        centre_m: [f64; 2],
+        /// Diameter, m.
+        diameter_m: f64,
+        /// Where on the circle to start, radians from +x (YAML: `start_angle_deg`).
+        #[serde(default, rename = "start_angle_deg", with = "crate::config::deg")]
+        start_angle_rad: f64,
+    },
+    /// A figure-eight (Gerono lemniscate) of the given extents.
+    FigureEight {
+        /// Centre, m.
+        centre_m: [f64; 2],
+        /// Extent along x, m.
+        extent_x_m: f64,
+        /// Extent along y, m.
+        extent_y_m: f64,
+    },
+    /// A waypoint polyline.
+    Waypoints {
+        /// The points, m.
+        points_m: Vec<[f64; 2]>,
+    },
+}
+
+/// How a path sets the heading.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum HeadingSpec {
+    /// Hold a heading, degrees.
+    FixedDeg(f64),
+    /// Face along the path.
+    Tangent,
+}
+
+impl Default for HeadingSpec {
+    fn default() -> Self {
+        Self::FixedDeg(0.0)
+    }
+}
+
+/// Follow a trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackSpec {
+    /// The path.
+    pub path: PathSpec,
+    /// Speed along the path, m/s.
+    pub speed_mps: f64,
+    /// Heading mode (default: hold 0 deg).
+    #[serde(default)]
+    pub heading: HeadingSpec,
+    /// Laps of a closed path (ignored for waypoints).
+    #[serde(default = "default_laps")]
+    pub laps: f64,
+    /// First move to the path's start (not scored).
+    #[serde(default = "default_true")]
+    pub approach_start: bool,
+}
+
+fn default_laps() -> f64 {
+    1.0
+}
+fn default_true() -> bool {
+    true
+}
+
+impl TrackSpec {
+    /// The trajectory.
+    ///
+    /// # Errors
+    /// The reference error for a degenerate path (already caught by validation).
+    pub fn trajectory(
+        &self,
+    ) -> Result<Box<dyn Trajectory + Send + Sync>, crate::control::reference::ReferenceError> {
+        let heading = match self.heading {
+            HeadingSpec::FixedDeg(d) => HeadingMode::Fixed(d.to_radians()),
+            HeadingSpec::Tangent => HeadingMode::Tangent,
+        };
+        Ok(match &self.path {
+            PathSpec::Circle {
+                centre_m,
+                diameter_m,
+                start_angle_rad,
+            } => Box::new(Circle::new(
+                Vector2::from(*centre_m),
+                *diameter_m,
+                self.speed_mps,
+                *start_angle_rad,
+                heading,
+            )?),
+            PathSpec::FigureEight {
+                centre_m,
+                extent_x_m,
+                extent_y_m,
+            } => Box::new(FigureEight::new(
+                Vector2::from(*centre_m),
+                *extent_x_m,
+                *extent_y_m,
+                self.speed_mps,
+                heading,
+            )?),
+            PathSpec::Waypoints { points_m } => {
+                let pts: Vec<Vector2<f64>> = points_m.iter().map(|p| Vector2::from(*p)).collect();
+                Box::new(Polyline::new(&pts, self.speed_mps, heading)?)
+            }
+        })
+    }
+
+    /// How long the scored tracking lasts, s.
+    ///
+    /// # Errors
+    /// As [`TrackSpec::trajectory`].
+    pub fn duration_s(&self) -> Result<f64, crate::control::reference::ReferenceError> {
+        let t = self.trajectory()?.duration_s();
+        Ok(match self.path {
+            PathSpec::Waypoints { .. } => t,
+            _ => t * self.laps,
+        })
+    }
+}
+
+/// A posture change.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PostureSpec {
+    /// A named mode.
+    #[serde(default)]
+    pub mode: Option<PostureMode>,
+    /// Or constraints for the posture solver.
+    #[serde(default)]
+    pub constraints: Option<PostureConstraints>,
+    /// Done when every joint is this close to its target, radians (YAML: `tolerance_deg`).
+    #[serde(
+        default = "default_joint_tolerance",
+        rename = "tolerance_deg",
+        with = "crate::config::deg"
+    )]
+    pub tolerance_rad: f64,
+}
+
+fn default_joint_tolerance() -> f64 {
+    1f64.to_radians()
+}
+
+/// Constraints on a posture (any subset).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PostureConstraints {
+    /// Overall width at most, m.
+    pub max_width_m: Option<f64>,
+    /// Body top at most this high above the water, m.
+    pub max_body_top_m: Option<f64>,
+    /// Body underside at least this high above the water, m.
+    pub min_underside_m: Option<f64>,
+}
+
+/// A leg-frame plane for a leg-end circle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LegPlane {
+    /// The `x_0 z_0` plane.
+    X0z0,
+    /// The `x_0 y_0` plane.
+    X0y0,
+    /// The `y_0 z_0` plane.
+    Y0z0,
+}
+
+/// Move one leg end point along a circle in a leg-frame plane, centred on where it is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LegTrackSpec {
+    /// Leg 1..4.
+    pub leg: usize,
+    /// The plane.
+    pub plane: LegPlane,
+    /// Circle diameter, m.
+    pub diameter_m: f64,
+    /// Time per lap, s.
+    pub period_s: f64,
+    /// Laps.
+    #[serde(default = "default_laps")]
+    pub laps: f64,
+}
+
+/// One segment of a teleop script.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TeleopSegment {
+    /// How long, s.
+    pub duration_s: f64,
+    /// Surge, m/s.
+    #[serde(default)]
+    pub u_mps: f64,
+    /// Sway, m/s.
+    #[serde(default)]
+    pub v_mps: f64,
+    /// Yaw rate, rad/s.
+    #[serde(default)]
+    pub r_radps: f64,
+}
+
+/// Timed velocity commands, standing in for the paper's remote control.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TeleopSpec {
+    /// The segments, in order.
+    pub script: Vec<TeleopSegment>,
+}
+
+/// Hold position.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaitSpec {
+    /// How long, s.
+    pub duration_s: f64,
+}
+
+impl Validate for MissionSpec {
+    fn validate(&self) -> Result<(), RangeError> {
+        if self.name.trim().is_empty() {
+            return Err(RangeError::new("name", "\"\"", "a non-empty name"));
+        }
+        if self.vehicle.is_some() && self.vehicle_file.is_some() {
+            return Err(RangeError::new(
+                "vehicle",
+                "both vehicle and vehicle_file",
+                "one of `vehicle` (inline) or `vehicle_file`",
+            ));
+        }
+        if let Some(v) = &self.vehicle {
+            v.validate().map_err(|e| e.within("vehicle"))?;
+        }
+        self.world_validate()?;
+        self.localization
+            .validate()
+            .map_err(|e| e.within("localization"))?;
+        let c = &self.control;
+        check_range("control.physics_rate_hz", c.physics_rate_hz, 10.0, 10_000.0)?;
+        check_range(
+            "control.control_rate_hz",
+            c.control_rate_hz,
+            1.0,
+            c.physics_rate_hz,
+        )?;
+        c.mpc.validate().map_err(|e| e.within("control.mpc"))?;
+        check_range(
+            "control.velocity_time_constant_s",
+            c.velocity_time_constant_s,
+            0.02,
+            10.0,
+        )?;
+        check_range("control.joint_kp_per_s", c.joint_kp_per_s, 0.0, 100.0)?;
+        check_range("control.joint_ki_per_s2", c.joint_ki_per_s2, 0.0, 100.0)?;
+        check_range(
+            "limits.max_duration_s",
+            self.limits.max_duration_s,
+            1.0,
+            86_400.0,
+        )?;
+        if self.steps.is_empty() {
+            return Err(RangeError::new("steps", "[]", "at least one step"));
+        }
+        let names: Vec<&str> = self.steps.iter().map(|s| s.name.as_str()).collect();
+        for (i, step) in self.steps.iter().enumerate() {
+            let at = |e: RangeError| e.within(&format!("steps[{i}]"));
+            if step.name.trim().is_empty() {
+                return Err(at(RangeError::new("name", "\"\"", "a non-empty step name")));
+            }
+            if names[..i].contains(&step.name.as_str()) {
+                return Err(at(RangeError::new(
+                    "name",
+                    &step.name,
+                    "a name no earlier step has",
+                )));
+            }
+            if let Some(t) = step.timeout_s {
+                check_positive("timeout_s", t).map_err(at)?;
+            }
+            match &step.on_failure {
+                OnFailure::Abort => {}
+                OnFailure::Retry { times, from } => {
+                    if *times > 100 {
+                        return Err(at(RangeError::new(
+                            "on_failure.retry.times",
+                            times,
+                            "at most 100",
+                        )));
+                    }
+                    if let Some(f) = from {
+                        if !names[..=i].contains(&f.as_str()) {
+                            return Err(at(RangeError::new(
+                                "on_failure.retry.from",
+                                f,
+                                format!("this or an earlier step: one of {:?}", &names[..=i]),
+                            )));
+                        }
+                    }
+                }
+                OnFailure::Goto(g) => {
+                    if !names.contains(&g.as_str()) {
+                        return Err(at(RangeError::new(
+                            "on_failure.goto",
+                            g,
+                            format!("a step name: one of {names:?}"),
+                        )));
+                    }
+                }
+            }
+            let Some(action) = step.action() else {
+                return Err(at(RangeError::new(
+                    "name",
+                    &step.name,
+                    format!("exactly one action key among {ACTION_KEYS:?}"),
+                )));
+            };
+            self.validate_action(action).map_err(at)?;
+        }
+        Ok(())
+    }
+}
+
+impl MissionSpec {
+    fn world_validate(&self) -> Result<(), RangeError> {
+        let w = &self.world;
+        w.world_params().validate().map_err(|e| e.within("world"))?;
+        w.environment
+            .validate()
+            .map_err(|e| e.within("world.environment"))?;
+        let mut seen: Vec<&str> = Vec::new();
+        for (i, t) in w.targets.iter().enumerate() {
+            if seen.contains(&t.name.as_str()) {
+                return Err(RangeError::new(
+                    format!("world.targets[{i}].name"),
+                    &t.name,
+                    "a name no other target has",
+                ));
+            }
+            seen.push(&t.name);
+        }
+        Ok(())
+    }
+
+    fn validate_action(&self, action: StepAction<'_>) -> Result<(), RangeError> {
+        match action {
+            StepAction::Approach(a) => {
+                match (&a.target, &a.point_m) {
+                    (Some(t), None) => {
+                        if !self.world.targets.iter().any(|x| &x.name == t) {
+                            let names: Vec<&str> =
+                                self.world.targets.iter().map(|x| x.name.as_str()).collect();
+                            return Err(RangeError::new(
+                                "approach.target",
+                                t,
+                                format!("a target of world.targets: one of {names:?}"),
+                            ));
+                        }
+                    }
+                    (None, Some(_)) => {}
+                    _ => {
+                        return Err(RangeError::new(
+                            "approach",
+                            "target and point_m",
+                            "exactly one of `target` or `point_m`",
+                        ))
+                    }
+                }
+                check_range("approach.standoff_m", a.standoff_m, 0.0, 100.0)?;
+                check_range("approach.speed_mps", a.speed_mps, 0.001, 2.0)?;
+                check_range("approach.tolerance_m", a.tolerance_m, 0.001, 10.0)?;
+                check_range(
+                    "approach.tolerance_deg",
+                    a.tolerance_rad.to_degrees(),
+                    0.01,
+                    180.0,
+                )
+            }
+            StepAction::Track(t) => {
+                check_range("track.speed_mps", t.speed_mps, 0.001, 2.0)?;
+                check_range("track.laps", t.laps, 0.01, 1000.0)?;
+                match &t.path {
+                    PathSpec::Circle { diameter_m, .. } => {
+                        check_range("track.path.circle.diameter_m", *diameter_m, 0.01, 1000.0)?
+                    }
+                    PathSpec::FigureEight {
+                        extent_x_m,
+                        extent_y_m,
+                        ..
+                    } => {
+                        check_range(
+                            "track.path.figure_eight.extent_x_m",
+                            *extent_x_m,
+                            0.01,
+                            1000.0,
+                        )?;
+                        check_range(
+                            "track.path.figure_eight.extent_y_m",
+                            *extent_y_m,
+                            0.01,
+                            1000.0,
+                        )?;
+                    }
+                    PathSpec::Waypoints { points_m } => {
+                        if points_m.len() < 2 {
+                            return Err(RangeError::new(
+                                "track.path.waypoints.points_m",
+                                points_m.len(),
+                                "at least two distinct points",
+                            ));
+                        }
+                    }
+                }
+                t.trajectory()
+                    .map(|_| ())
+                    .map_err(|e| RangeError::new("track.path", e, "a valid path"))
+            }
+            StepAction::Posture(p) => {
+                if p.mode.is_some() == p.constraints.is_some() {
+                    return Err(RangeError::new(
+                        "posture",
+                        "mode and constraints",
+                        "exactly one of `mode` or `constraints`",
+                    ));
+                }
+                if let Some(c) = p.constraints {
+                    if c.max_width_m.is_none()
+                        && c.max_body_top_m.is_none()
+                        && c.min_underside_m.is_none()
+                    {
+                        return Err(RangeError::new(
+                            "posture.constraints",
+                            "{}",
+                            "at least one of max_width_m, max_body_top_m, min_underside_m",
+                        ));
+                    }
+                    for (n, v) in [
+                        ("posture.constraints.max_width_m", c.max_width_m),
+                        ("posture.constraints.max_body_top_m", c.max_body_top_m),
+                        ("posture.constraints.min_underside_m", c.min_underside_m),
+                    ] {
+                        if let Some(v) = v {
+                            check_range(n, v, -1.0, 10.0)?;
+                        }
+                    }
+                }
+                check_range(
+                    "posture.tolerance_deg",
+                    p.tolerance_rad.to_degrees(),
+                    0.01,
+                    30.0,
+                )
+            }
+            StepAction::LegTrack(l) => {
+                check_range("leg_track.leg", l.leg as f64, 1.0, 4.0)?;
+                check_range("leg_track.diameter_m", l.diameter_m, 0.001, 0.3)?;
+                check_range("leg_track.period_s", l.period_s, 1.0, 3600.0)?;
+                check_range("leg_track.laps", l.laps, 0.01, 100.0)
+            }
+            StepAction::Teleop(t) => {
+                if t.script.is_empty() {
+                    return Err(RangeError::new(
+                        "teleop.script",
+                        "[]",
+                        "at least one segment",
+                    ));
+                }
+                for (k, s) in t.script.iter().enumerate() {
+                    let f = |n: &str| format!("teleop.script[{k}].{n}");
+                    check_range(&f("duration_s"), s.duration_s, 0.001, 3600.0)?;
+                    check_range(&f("u_mps"), s.u_mps, -2.0, 2.0)?;
+                    check_range(&f("v_mps"), s.v_mps, -2.0, 2.0)?;
+                    check_range(&f("r_radps"), s.r_radps, -3.0, 3.0)?;
+                }
+                Ok(())
+            }
+            StepAction::Wait(w) => check_range("wait.duration_s", w.duration_s, 0.0, 86_400.0),
+        }
+    }
+
+    /// Loads and validates a mission file.
+    ///
+    /// # Errors
+    /// [`ConfigError`] with the file, line and column.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        crate::config::load_yaml(path)
+    }
+
+    /// The vehicle: inline, from `vehicle_file` (relative to `mission_dir`), or the paper's.
+    ///
+    /// # Errors
+    /// [`ConfigError`] for an unreadable or invalid vehicle file.
+    pub fn resolve_vehicle(&self, mission_dir: &Path) -> Result<VehicleParams, ConfigError> {
+        match (&self.vehicle, &self.vehicle_file) {
+            (Some(v), _) => Ok(v.clone()),
+            (None, Some(f)) => VehicleParams::load(&mission_dir.join(f)),
+            (None, None) => Ok(VehicleParams::default()),
+        }
+    }
+}
