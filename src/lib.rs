@@ -33,3 +33,4 @@
 pub mod config;
 pub mod control;
 pub mod model;
+pub mod perception;

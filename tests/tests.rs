@@ -3,3 +3,4 @@
 mod allocation;
 mod kinematics;
 mod mpc;
+mod perception;

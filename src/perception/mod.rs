@@ -1,0 +1,5 @@
+//! Perception: from a camera frame to the body-frame error to the floating target (paper
+//! section "Visual Feedback").
+//!
+//! [`apriltag`] detects the tags (the crate's only FFI and only `unsafe`).
+pub mod apriltag;

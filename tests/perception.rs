@@ -1,0 +1,267 @@
+//! Integration tests of the perception module on real images with ground truth
+//! (`../shared/testdata/apriltag`, see its README) and on synthetic frames.
+
+use nalgebra::Point2;
+use quadboat::perception::apriltag::{
+    DetectorBuilder, DetectorSettings, RegionOfInterest, TagDetection, TagFamily,
+};
+use std::path::PathBuf;
+
+fn testdata(rel: &str) -> PathBuf {
+    PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/testdata/apriltag/"
+    ))
+    .join(rel)
+}
+
+fn gray(rel: &str) -> image::GrayImage {
+    image::open(testdata(rel))
+        .unwrap_or_else(|e| panic!("{rel}: {e}"))
+        .to_luma8()
+}
+
+/// Settings of the apriltag-photos reference run (see the testdata README).
+fn reference_settings() -> DetectorSettings {
+    DetectorSettings {
+        quad_decimate: 1.0,
+        refine_edges: false,
+        quad_sigma: 0.0,
+        decode_sharpening: 0.25,
+        border_margin_px: 0.0,
+        ..Default::default()
+    }
+}
+
+/// Parses `id, (x0 y0), (x1 y1), (x2 y2), (x3 y3)` lines.
+fn photo_reference(rel: &str) -> Vec<(u32, [Point2<f64>; 4])> {
+    let text = std::fs::read_to_string(testdata(rel)).unwrap();
+    text.lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|line| {
+            let cleaned: String = line
+                .chars()
+                .map(|c| if "(),".contains(c) { ' ' } else { c })
+                .collect();
+            let v: Vec<f64> = cleaned
+                .split_whitespace()
+                .map(|t| t.parse().unwrap())
+                .collect();
+            assert_eq!(v.len(), 9, "{line}");
+            let corners = [0, 1, 2, 3].map(|i| Point2::new(v[1 + 2 * i], v[2 + 2 * i]));
+            (v[0] as u32, corners)
+        })
+        .collect()
+}
+
+fn max_corner_error(a: &[Point2<f64>; 4], b: &[Point2<f64>; 4]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p.x - q.x).abs().max((p.y - q.y).abs()))
+        .fold(0.0, f64::max)
+}
+
+/// The detection of `id` closest (in corners) to `corners`, and its per-coordinate error.
+fn best_match(detections: &[TagDetection], id: u32, corners: &[Point2<f64>; 4]) -> Option<f64> {
+    detections
+        .iter()
+        .filter(|d| d.id == id)
+        .map(|d| max_corner_error(&d.corners_px, corners))
+        .min_by(f64::total_cmp)
+}
+
+const PHOTOS: [&str; 3] = [
+    "33369213973_9d9bb4cc96_c",
+    "34085369442_304b6bafd9_c",
+    "34139872896_defdb2f8d9_c",
+];
+
+#[test]
+fn apriltag_photos_every_reference_corner_within_a_tenth_of_a_pixel() {
+    let mut detector = DetectorBuilder::new()
+        .family(TagFamily::Tag36h11, 2)
+        .settings(reference_settings())
+        .build()
+        .unwrap();
+    let mut worst = 0.0f64;
+    for name in PHOTOS {
+        let image = gray(&format!("apriltag-photos/{name}.png"));
+        let reference = photo_reference(&format!("apriltag-photos/{name}.txt"));
+        let detections = detector.detect(&image);
+        assert_eq!(detections.len(), reference.len(), "{name}: tag count");
+        for (id, corners) in &reference {
+            let err = best_match(&detections, *id, corners)
+                .unwrap_or_else(|| panic!("{name}: tag {id} at {corners:?} not found"));
+            assert!(err <= 0.1, "{name}: tag {id} off by {err} px");
+            worst = worst.max(err);
+        }
+    }
+    eprintln!("apriltag-photos: worst corner error {worst:.2e} px");
+}
+
+#[test]
+fn border_margin_drops_tags_near_the_edge() {
+    // The second photo has a tag 7.2 px from the left edge (its reference corners).
+    let name = PHOTOS[1];
+    let image = gray(&format!("apriltag-photos/{name}.png"));
+    let reference = photo_reference(&format!("apriltag-photos/{name}.txt"));
+    let margin = 10.0;
+    let (w, h) = image.dimensions();
+    let inside = reference
+        .iter()
+        .filter(|(_, c)| {
+            c.iter().all(|p| {
+                p.x >= margin
+                    && p.y >= margin
+                    && p.x <= w as f64 - margin
+                    && p.y <= h as f64 - margin
+            })
+        })
+        .count();
+    assert!(
+        inside < reference.len(),
+        "the photo must have a tag near the edge"
+    );
+    let mut detector = DetectorBuilder::new()
+        .family(TagFamily::Tag36h11, 2)
+        .settings(DetectorSettings {
+            border_margin_px: margin,
+            ..reference_settings()
+        })
+        .build()
+        .unwrap();
+    assert_eq!(detector.detect(&image).len(), inside);
+}
+
+#[test]
+fn decision_margin_threshold_drops_weak_detections() {
+    let name = PHOTOS[0];
+    let image = gray(&format!("apriltag-photos/{name}.png"));
+    let mut detector = DetectorBuilder::new()
+        .family(TagFamily::Tag36h11, 2)
+        .settings(reference_settings())
+        .build()
+        .unwrap();
+    let all = detector.detect(&image);
+    let mut margins: Vec<f32> = all.iter().map(|d| d.decision_margin).collect();
+    margins.sort_by(f32::total_cmp);
+    let threshold = margins[margins.len() / 2];
+    let expected = margins.iter().filter(|&&m| m >= threshold).count();
+    detector
+        .set_settings(DetectorSettings {
+            min_decision_margin: threshold,
+            ..reference_settings()
+        })
+        .unwrap();
+    let kept = detector.detect(&image);
+    assert_eq!(kept.len(), expected);
+    assert!(kept.iter().all(|d| d.decision_margin >= threshold));
+}
+
+/// Parses a visp `36h11_id:_N` file whose entries have `lines` lines of numbers each.
+fn visp_entries(rel: &str, lines: usize) -> Vec<(u32, Vec<Vec<f64>>)> {
+    let text = std::fs::read_to_string(testdata(rel)).unwrap();
+    let mut it = text.lines().filter(|l| !l.trim().is_empty());
+    let mut out = Vec::new();
+    while let Some(header) = it.next() {
+        let id: u32 = header
+            .trim()
+            .trim_start_matches("36h11_id:_")
+            .parse()
+            .unwrap();
+        let rows = (0..lines)
+            .map(|_| {
+                it.next()
+                    .unwrap()
+                    .split_whitespace()
+                    .map(|t| t.parse().unwrap())
+                    .collect()
+            })
+            .collect();
+        out.push((id, rows));
+    }
+    out
+}
+
+#[test]
+fn visp_realsense_all_twelve_tags_within_half_a_pixel() {
+    let image = gray("visp-realsense/AprilTag.png");
+    let truth = visp_entries("visp-realsense/ground_truth_detection.txt", 4);
+    assert_eq!(truth.len(), 12);
+    let mut detector = DetectorBuilder::new()
+        .family(TagFamily::Tag36h11, 2)
+        .settings(DetectorSettings {
+            quad_decimate: 1.0,
+            refine_edges: true,
+            ..Default::default()
+        })
+        .build()
+        .unwrap();
+    let detections = detector.detect(&image);
+    let mut ids: Vec<u32> = detections.iter().map(|d| d.id).collect();
+    ids.sort_unstable();
+    assert_eq!(ids, (8..=19).collect::<Vec<_>>());
+    let mut worst = 0.0f64;
+    for (id, rows) in &truth {
+        // The file holds ROW COL, that is y then x.
+        let corners = [0, 1, 2, 3].map(|i| Point2::new(rows[i][1], rows[i][0]));
+        let err = best_match(&detections, *id, &corners).unwrap();
+        assert!(err <= 0.5, "tag {id} off by {err} px");
+        worst = worst.max(err);
+    }
+    eprintln!("visp-realsense: worst corner error {worst:.3} px");
+}
+
+#[test]
+fn roi_detection_equals_full_frame_detection() {
+    let image = gray("visp-realsense/AprilTag.png");
+    let mut detector = DetectorBuilder::new()
+        .family(TagFamily::Tag36h11, 2)
+        .settings(DetectorSettings {
+            quad_decimate: 1.0,
+            ..Default::default()
+        })
+        .build()
+        .unwrap();
+    let full = detector.detect(&image);
+    let (w, h) = image.dimensions();
+    for tag in &full {
+        let half = tag
+            .corners_px
+            .iter()
+            .map(|p| (p - tag.center_px).norm())
+            .fold(0.0, f64::max)
+            + 12.0;
+        let roi = RegionOfInterest::around(tag.center_px, half, w, h).unwrap();
+        let found = detector.detect_roi(&image, &roi);
+        let same = found
+            .iter()
+            .find(|d| d.id == tag.id)
+            .unwrap_or_else(|| panic!("tag {} lost in its window {roi:?}", tag.id));
+        // Same pixels, same tiles, same detector: only the window offset differs, and it is
+        // mapped back. The C quad keeps its corners as f32, so coordinates relative to another
+        // origin round differently: allow two f32 ulps at 640 px (2 * 6.1e-5).
+        let err = max_corner_error(&same.corners_px, &tag.corners_px);
+        assert!(err < 1.3e-4, "tag {}: ROI corners off by {err}", tag.id);
+        let c = same.homography * nalgebra::Vector3::new(0.0, 0.0, 1.0);
+        assert!((c.x / c.z - tag.center_px.x).abs() < 1.3e-4);
+        assert!((c.y / c.z - tag.center_px.y).abs() < 1.3e-4);
+    }
+}
+
+#[test]
+fn blurring_settings_leave_the_callers_image_untouched() {
+    let image = gray("visp-realsense/AprilTag.png");
+    let before = image.clone();
+    let mut detector = DetectorBuilder::new()
+        .family(TagFamily::Tag36h11, 2)
+        .settings(DetectorSettings {
+            quad_decimate: 1.0,
+            quad_sigma: 0.8,
+            ..Default::default()
+        })
+        .build()
+        .unwrap();
+    assert_eq!(detector.detect(&image).len(), 12);
+    assert_eq!(image, before);
+}
