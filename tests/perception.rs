@@ -265,3 +265,78 @@ fn blurring_settings_leave_the_callers_image_untouched() {
     assert_eq!(detector.detect(&image).len(), 12);
     assert_eq!(image, before);
 }
+
+mod camera {
+    use nalgebra::{Point2, Vector3};
+    use opencv::core::{Mat, Point2d, Point3d, Vector};
+    use quadboat::perception::camera::{CameraModel, Distortion};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn opencv_project(cam: &CameraModel, points: &[Vector3<f64>]) -> Vec<Point2<f64>> {
+        let object: Vector<Point3d> = points.iter().map(|p| Point3d::new(p.x, p.y, p.z)).collect();
+        let zero = Mat::from_slice_2d(&[[0.0f64], [0.0], [0.0]]).unwrap();
+        let k = Mat::from_slice_2d(&[
+            [cam.fx, 0.0, cam.cx],
+            [0.0, cam.fy, cam.cy],
+            [0.0, 0.0, 1.0],
+        ])
+        .unwrap();
+        let d = Mat::from_exact_iter(cam.distortion.as_array().into_iter()).unwrap();
+        let mut out: Vector<Point2d> = Vector::new();
+        opencv::calib3d::project_points_def(&object, &zero, &zero, &k, &d, &mut out).unwrap();
+        out.iter().map(|p| Point2::new(p.x, p.y)).collect()
+    }
+
+    #[test]
+    fn our_projection_equals_opencv_project_points() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let lenses = [
+            Distortion::default(),
+            Distortion {
+                k1: -0.28,
+                k2: 0.07,
+                p1: 0.001,
+                p2: -0.0005,
+                k3: 0.0,
+            },
+            Distortion {
+                k1: 0.12,
+                k2: -0.25,
+                p1: -0.002,
+                p2: 0.003,
+                k3: 0.08,
+            },
+        ];
+        for distortion in lenses {
+            let cam = CameraModel {
+                distortion,
+                ..CameraModel::pinhole(1280, 720, 910.0, 905.0, 641.3, 358.9)
+            };
+            let points: Vec<Vector3<f64>> = (0..200)
+                .map(|_| {
+                    let z = rng.gen_range(0.3..5.0);
+                    Vector3::new(
+                        rng.gen_range(-0.7..0.7) * z,
+                        rng.gen_range(-0.4..0.4) * z,
+                        z,
+                    )
+                })
+                .collect();
+            let theirs = opencv_project(&cam, &points);
+            for (p, q) in points.iter().zip(&theirs) {
+                let ours = cam.project(p).unwrap();
+                assert!((ours - q).norm() < 1e-9, "{distortion:?}: {ours} vs {q}");
+            }
+            // And OpenCV's undistortion takes the projections back to the rays.
+            let back = cam.undistort_normalized(&theirs).unwrap();
+            for (p, b) in points.iter().zip(&back) {
+                let n = Point2::new(p.x / p.z, p.y / p.z);
+                assert!((n - b).norm() < 1e-8, "{distortion:?}: {n} vs {b}");
+            }
+        }
+        assert!(CameraModel::pinhole(640, 480, 500.0, 500.0, 320.0, 240.0)
+            .project(&Vector3::new(0.0, 0.0, -1.0))
+            .is_none());
+    }
+}

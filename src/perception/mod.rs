@@ -1,5 +1,7 @@
 //! Perception: from a camera frame to the body-frame error to the floating target (paper
 //! section "Visual Feedback").
 //!
-//! [`apriltag`] detects the tags (the crate's only FFI and only `unsafe`).
+//! [`apriltag`] detects the tags (the crate's only FFI and only `unsafe`); [`camera`] models
+//! the lens.
 pub mod apriltag;
+pub mod camera;
