@@ -7,7 +7,7 @@ use quadboat::perception::apriltag::{
 };
 use std::path::PathBuf;
 
-fn testdata(rel: &str) -> PathBuf {
+pub(crate) fn testdata(rel: &str) -> PathBuf {
     PathBuf::from(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../shared/testdata/apriltag/"
@@ -15,7 +15,7 @@ fn testdata(rel: &str) -> PathBuf {
     .join(rel)
 }
 
-fn gray(rel: &str) -> image::GrayImage {
+pub(crate) fn gray(rel: &str) -> image::GrayImage {
     image::open(testdata(rel))
         .unwrap_or_else(|e| panic!("{rel}: {e}"))
         .to_luma8()
@@ -159,7 +159,7 @@ fn decision_margin_threshold_drops_weak_detections() {
 }
 
 /// Parses a visp `36h11_id:_N` file whose entries have `lines` lines of numbers each.
-fn visp_entries(rel: &str, lines: usize) -> Vec<(u32, Vec<Vec<f64>>)> {
+pub(crate) fn visp_entries(rel: &str, lines: usize) -> Vec<(u32, Vec<Vec<f64>>)> {
     let text = std::fs::read_to_string(testdata(rel)).unwrap();
     let mut it = text.lines().filter(|l| !l.trim().is_empty());
     let mut out = Vec::new();
@@ -338,5 +338,181 @@ mod camera {
         assert!(CameraModel::pinhole(640, 480, 500.0, 500.0, 320.0, 240.0)
             .project(&Vector3::new(0.0, 0.0, -1.0))
             .is_none());
+    }
+}
+
+mod pose {
+    use super::{gray, testdata, visp_entries};
+    use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+    use quadboat::perception::apriltag::{DetectorBuilder, DetectorSettings, TagFamily};
+    use quadboat::perception::camera::CameraModel;
+    use quadboat::perception::pose::{
+        estimate_tag_pose, estimate_tag_pose_refined, estimate_tag_pose_with_apriltag, TagPose,
+    };
+
+    /// ViSP's tag frame is AprilTag's rotated by pi about x: R_visp = R_apriltag * diag(1,-1,-1).
+    fn visp_theta_u(rotation: &UnitQuaternion<f64>) -> Vector3<f64> {
+        let flip = Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0));
+        let r = rotation.to_rotation_matrix().into_inner() * flip;
+        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)).scaled_axis()
+    }
+
+    fn visp_camera() -> CameraModel {
+        CameraModel::pinhole(640, 480, 615.1674805, 615.1675415, 312.1889954, 243.4373779)
+    }
+
+    fn visp_components(pose: &TagPose) -> [f64; 6] {
+        let t = pose.T_cam_tag.translation.vector;
+        let tu = visp_theta_u(&pose.T_cam_tag.rotation);
+        [t.x, t.y, t.z, tu.x, tu.y, tu.z]
+    }
+
+    #[test]
+    fn visp_realsense_poses_from_reference_corners_within_five_thousandths() {
+        // The pose stage alone: the file's own corners (ROW COL), our conventions and IPPE.
+        let image = gray("visp-realsense/AprilTag.png");
+        let corners = visp_entries("visp-realsense/ground_truth_detection.txt", 4);
+        let truth = visp_entries("visp-realsense/ground_truth_pose.txt", 1);
+        let camera = visp_camera();
+        let mut detector = DetectorBuilder::new()
+            .family(TagFamily::Tag36h11, 2)
+            .settings(DetectorSettings {
+                quad_decimate: 1.0,
+                ..Default::default()
+            })
+            .build()
+            .unwrap();
+        let detections = detector.detect(&image);
+        let mut worst = 0.0f64;
+        for (id, expected) in &truth {
+            let mut det = detections.iter().find(|d| d.id == *id).unwrap().clone();
+            let rows = &corners.iter().find(|(i, _)| i == id).unwrap().1;
+            for (k, p) in det.corners_px.iter_mut().enumerate() {
+                *p = nalgebra::Point2::new(rows[k][1], rows[k][0]);
+            }
+            for (name, pose) in [
+                (
+                    "ippe",
+                    estimate_tag_pose(&det, &camera, 0.053).unwrap().best,
+                ),
+                (
+                    "apriltag",
+                    estimate_tag_pose_with_apriltag(&det, &camera, 0.053).unwrap()[0].clone(),
+                ),
+            ] {
+                for (k, (a, b)) in visp_components(&pose).iter().zip(&expected[0]).enumerate() {
+                    assert!(
+                        (a - b).abs() <= 0.005,
+                        "{name} tag {id} component {k}: {a} vs {b}"
+                    );
+                    worst = worst.max((a - b).abs());
+                }
+            }
+        }
+        eprintln!("visp poses from reference corners: worst component error {worst:.4}");
+    }
+
+    #[test]
+    fn visp_realsense_detected_poses_within_five_thousandths() {
+        // End to end: our detection (AprilTag 3.4.5) then the pose. The reference was
+        // recorded with an older AprilTag build whose corners differ from 3.4.5's by up to
+        // 0.15 px. On tag 18 (largest corner difference, largest reprojection error) that
+        // moves the z component of theta-u by 0.0064 for every estimator, while the pose
+        // from the file's own corners is within 0.0024 (test above). Tag 18's three rotation
+        // components are therefore held to 0.01; every other component of every tag to 0.005.
+        let image = gray("visp-realsense/AprilTag.png");
+        let truth = visp_entries("visp-realsense/ground_truth_pose.txt", 1);
+        let camera = visp_camera();
+        let mut detector = DetectorBuilder::new()
+            .family(TagFamily::Tag36h11, 2)
+            .settings(DetectorSettings {
+                quad_decimate: 1.0,
+                ..Default::default()
+            })
+            .build()
+            .unwrap();
+        let detections = detector.detect(&image);
+        let mut worst = 0.0f64;
+        for (id, expected) in &truth {
+            let det = detections.iter().find(|d| d.id == *id).unwrap();
+            for (name, pose) in [
+                ("ippe", estimate_tag_pose(det, &camera, 0.053).unwrap().best),
+                (
+                    "ippe+lm",
+                    estimate_tag_pose_refined(det, &camera, 0.053).unwrap().best,
+                ),
+                (
+                    "apriltag",
+                    estimate_tag_pose_with_apriltag(det, &camera, 0.053).unwrap()[0].clone(),
+                ),
+            ] {
+                for (k, (a, b)) in visp_components(&pose).iter().zip(&expected[0]).enumerate() {
+                    let tol = if *id == 18 && k >= 3 { 0.01 } else { 0.005 };
+                    assert!(
+                        (a - b).abs() <= tol,
+                        "{name} tag {id} component {k}: {a} vs {b}"
+                    );
+                    if !(*id == 18 && k >= 3) {
+                        worst = worst.max((a - b).abs());
+                    }
+                }
+            }
+        }
+        eprintln!("visp detected poses: worst component error (tag 18 rotation aside) {worst:.4}");
+    }
+
+    #[test]
+    fn duckietown_yaw_within_five_degrees_of_the_file_name() {
+        // Intrinsics from test_info.yaml, rotation_test (row-major K, no distortion).
+        let camera = CameraModel::pinhole(
+            1056,
+            792,
+            329.8729619143081,
+            332.94611303946357,
+            528.0,
+            396.0,
+        );
+        let mut detector = DetectorBuilder::new()
+            .family(TagFamily::Tag36h11, 2)
+            .settings(DetectorSettings {
+                quad_decimate: 1.0,
+                ..Default::default()
+            })
+            .build()
+            .unwrap();
+        let mut worst = 0.0f64;
+        let mut checked = 0;
+        for deg in (-70..=70).step_by(10) {
+            let rel = format!("duckietown-rotation/test_image_rotation_{deg}.png");
+            assert!(testdata(&rel).exists(), "{rel}");
+            let image = gray(&rel);
+            let detections = detector.detect(&image);
+            let det = detections
+                .iter()
+                .find(|d| d.id == 76)
+                .unwrap_or_else(|| panic!("{rel}: tag 76 not found"));
+            let pose = estimate_tag_pose_refined(det, &camera, 0.065).unwrap().best;
+            // The rig turns the upright tag about its own vertical axis (the tag's y axis,
+            // down the printed tag): the yaw is the angle from the line of sight to the tag's
+            // normal about that axis, which does not depend on how the camera is tilted. The
+            // README: its sign is opposite in the AprilTag camera frame, so the file's angle
+            // is minus ours.
+            let r = pose.T_cam_tag.rotation.to_rotation_matrix();
+            let vertical = r.matrix().column(1).into_owned();
+            let normal = r.matrix().column(2).into_owned();
+            let sight = pose.T_cam_tag.translation.vector.normalize();
+            let sight = (sight - vertical * sight.dot(&vertical)).normalize();
+            let yaw_deg = sight
+                .cross(&normal)
+                .dot(&vertical)
+                .atan2(sight.dot(&normal))
+                .to_degrees();
+            let err = (-yaw_deg - f64::from(deg)).abs();
+            assert!(err <= 5.0, "{rel}: yaw {yaw_deg:.2} deg");
+            worst = worst.max(err);
+            checked += 1;
+        }
+        assert_eq!(checked, 15);
+        eprintln!("duckietown: worst yaw error {worst:.2} deg");
     }
 }

@@ -2,6 +2,7 @@
 //! section "Visual Feedback").
 //!
 //! [`apriltag`] detects the tags (the crate's only FFI and only `unsafe`); [`camera`] models
-//! the lens.
+//! the lens; [`pose`] turns a detection into the tag pose in the camera frame.
 pub mod apriltag;
 pub mod camera;
+pub mod pose;
