@@ -2,7 +2,9 @@
 //! section "Visual Feedback").
 //!
 //! [`apriltag`] detects the tags (the crate's only FFI and only `unsafe`); [`camera`] models
-//! the lens; [`pose`] turns a detection into the tag pose in the camera frame.
+//! the lens; [`pose`] turns a detection into the tag pose in the camera frame and [`error`]
+//! that pose into the body-frame tracking error.
 pub mod apriltag;
 pub mod camera;
+pub mod error;
 pub mod pose;
