@@ -516,3 +516,133 @@ mod pose {
         eprintln!("duckietown: worst yaw error {worst:.2} deg");
     }
 }
+
+mod render {
+    use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+    use quadboat::perception::apriltag::{DetectorBuilder, DetectorSettings, TagFamily};
+    use quadboat::perception::camera::{CameraModel, Distortion};
+    use quadboat::perception::pose::estimate_tag_pose_refined;
+    use quadboat::perception::render::{RenderSettings, Renderer, TagInstance};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn pinhole() -> CameraModel {
+        CameraModel::pinhole(1280, 720, 900.0, 900.0, 641.2, 358.7)
+    }
+
+    fn distorted() -> CameraModel {
+        CameraModel {
+            distortion: Distortion {
+                k1: -0.12,
+                k2: 0.03,
+                p1: 0.0005,
+                p2: -0.0003,
+                k3: 0.0,
+            },
+            ..pinhole()
+        }
+    }
+
+    /// A tag at `range_m` along a ray near the optical axis, tilted by `tilt_rad` about a
+    /// random in-plane axis and turned by a random angle about its normal.
+    fn pose(rng: &mut ChaCha8Rng, range_m: f64, tilt_rad: f64) -> Isometry3<f64> {
+        let dir =
+            Vector3::new(rng.gen_range(-0.25..0.25), rng.gen_range(-0.15..0.15), 1.0).normalize();
+        let spin = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), rng.gen_range(-3.1..3.1));
+        let a: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
+        let axis = Unit::new_normalize(Vector3::new(a.cos(), a.sin(), 0.0));
+        let tilt = UnitQuaternion::from_axis_angle(&axis, tilt_rad);
+        Isometry3::from_parts(Translation3::from(dir * range_m), tilt * spin)
+    }
+
+    /// Renders 64 tags (4 families, 0.5-3 m, tilts 0-60 deg), detects them and returns the
+    /// worst corner error (px) and worst position error (fraction of range), asserting the
+    /// position bound and, when given, the corner bound.
+    fn round_trip(cam: CameraModel, max_corner_px: Option<f64>) -> (f64, f64) {
+        let mut renderer = Renderer::new(cam.clone(), RenderSettings::default()).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(2024);
+        let families = [
+            TagFamily::Tag36h11,
+            TagFamily::Tag25h9,
+            TagFamily::Tag16h5,
+            TagFamily::TagStandard41h12,
+        ];
+        let size_m = 0.16;
+        let (mut worst_px, mut worst_rel, mut count) = (0.0f64, 0.0f64, 0);
+        for family in families {
+            let mut detector = DetectorBuilder::new()
+                .family(family, 1)
+                .settings(DetectorSettings {
+                    quad_decimate: 1.0,
+                    ..Default::default()
+                })
+                .build()
+                .unwrap();
+            for range in [0.5, 1.0, 2.0, 3.0] {
+                for tilt_deg in [0.0, 30.0, 45.0, 60.0] {
+                    let id = rng.gen_range(0..20);
+                    let tag = TagInstance {
+                        family,
+                        id,
+                        size_m,
+                        T_cam_tag: pose(&mut rng, range, f64::to_radians(tilt_deg)),
+                        occluder: None,
+                    };
+                    let frame = renderer.render(std::slice::from_ref(&tag)).unwrap();
+                    let truth = &frame.truth[0];
+                    assert!(truth.in_view);
+                    let detections = detector.detect(&frame.image);
+                    let det = detections.iter().find(|d| d.id == id).unwrap_or_else(|| {
+                        panic!("{family} id {id} at {range} m, tilt {tilt_deg}: not found")
+                    });
+                    let err = det
+                        .corners_px
+                        .iter()
+                        .zip(&truth.corners_px)
+                        .map(|(a, b)| (a - b).norm())
+                        .fold(0.0, f64::max);
+                    if let Some(max) = max_corner_px {
+                        assert!(
+                            err <= max,
+                            "{family} {range} m tilt {tilt_deg}: corners off by {err:.3} px"
+                        );
+                    }
+                    let pose = estimate_tag_pose_refined(det, &cam, size_m).unwrap().best;
+                    let dt = (pose.T_cam_tag.translation.vector
+                        - truth.T_cam_tag.translation.vector)
+                        .norm();
+                    let rel = dt / range;
+                    assert!(
+                        rel <= 0.01,
+                        "{family} {range} m tilt {tilt_deg}: position off by {:.2} %",
+                        100.0 * rel
+                    );
+                    worst_px = worst_px.max(err);
+                    worst_rel = worst_rel.max(rel);
+                    count += 1;
+                }
+            }
+        }
+        assert_eq!(count, 64);
+        (worst_px, worst_rel)
+    }
+
+    #[test]
+    fn rendered_tags_are_detected_at_their_true_corners_and_pose() {
+        let (px, rel) = round_trip(pinhole(), Some(0.3));
+        eprintln!(
+            "render round trip, pinhole: worst corner {px:.3} px, worst position {:.3} % of range",
+            100.0 * rel
+        );
+    }
+
+    #[test]
+    fn rendered_tags_through_a_distorting_lens_give_the_true_pose() {
+        // AprilTag fits straight lines to edges that the lens bends, so on a distorted image
+        // its corners are biased (up to about a pixel for a 300 px tag at k1 = -0.12): the
+        // corners are not held to 0.3 px here, but undistorting them before PnP still gives
+        // the position within 1 % of the range.
+        let (px, rel) = round_trip(distorted(), None);
+        eprintln!("render round trip, distorted: worst corner {px:.3} px, worst position {:.3} % of range", 100.0 * rel);
+    }
+}
