@@ -646,3 +646,205 @@ mod render {
         eprintln!("render round trip, distorted: worst corner {px:.3} px, worst position {:.3} % of range", 100.0 * rel);
     }
 }
+
+mod cli {
+    use super::testdata;
+    use std::process::{Command, Output};
+
+    fn quadboat(args: &[&str]) -> Output {
+        Command::new(env!("CARGO_BIN_EXE_quadboat"))
+            .args(args)
+            .output()
+            .expect("the quadboat binary runs")
+    }
+
+    fn json(out: &Output) -> serde_json::Value {
+        serde_json::from_slice(&out.stdout)
+            .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&out.stdout)))
+    }
+
+    /// A PNG whose header says 0 x 0 pixels (CRC computed here, so only the size is wrong).
+    fn zero_size_png() -> Vec<u8> {
+        fn crc32(bytes: &[u8]) -> u32 {
+            let mut crc = 0xFFFF_FFFFu32;
+            for &b in bytes {
+                crc ^= u32::from(b);
+                for _ in 0..8 {
+                    crc = if crc & 1 != 0 {
+                        (crc >> 1) ^ 0xEDB8_8320
+                    } else {
+                        crc >> 1
+                    };
+                }
+            }
+            !crc
+        }
+        let mut png = vec![0x89, b'P', b'N', b'G', 0x0D, 0x0A, 0x1A, 0x0A];
+        let mut chunk = |kind: &[u8; 4], data: &[u8]| {
+            png.extend_from_slice(&(data.len() as u32).to_be_bytes());
+            let mut body = kind.to_vec();
+            body.extend_from_slice(data);
+            png.extend_from_slice(&body);
+            png.extend_from_slice(&crc32(&body).to_be_bytes());
+        };
+        // width 0, height 0, 8-bit grey, no interlace.
+        chunk(b"IHDR", &[0, 0, 0, 0, 0, 0, 0, 0, 8, 0, 0, 0, 0]);
+        chunk(b"IEND", &[]);
+        png
+    }
+
+    #[test]
+    fn bad_images_are_reported_and_the_others_still_run() {
+        let dir = tempfile::tempdir().unwrap();
+        let write = |name: &str, bytes: &[u8]| {
+            let p = dir.path().join(name);
+            std::fs::write(&p, bytes).unwrap();
+            p.display().to_string()
+        };
+        let png = std::fs::read(testdata("visp-realsense/AprilTag.png")).unwrap();
+        let jpg = std::fs::read(testdata("apriltag-photos/33369213973_9d9bb4cc96_c.jpg")).unwrap();
+        let bad = [
+            write("empty.png", &[]),
+            write("corrupt.png", &[&png[..16], &[0xAB; 300][..]].concat()),
+            write("truncated.png", &png[..png.len() * 2 / 5]),
+            write(
+                "corrupt.jpg",
+                &[&[0xFF, 0xD8, 0xFF, 0xE0][..], &[0x5A; 500][..]].concat(),
+            ),
+            write("truncated.jpg", &jpg[..200]),
+            write("zero.png", &zero_size_png()),
+            dir.path().join("missing.png").display().to_string(),
+        ];
+        let good = testdata("visp-realsense/AprilTag.png")
+            .display()
+            .to_string();
+        let mut args: Vec<&str> = vec!["detect", "--json", "--decimate", "1"];
+        args.extend(bad.iter().map(String::as_str));
+        args.push(&good);
+        let out = quadboat(&args);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v = json(&out);
+        let entries = v.as_array().unwrap();
+        assert_eq!(entries.len(), bad.len() + 1);
+        for (entry, name) in entries.iter().zip(&bad) {
+            assert_eq!(entry["image"], name.as_str());
+            let err = entry["error"]
+                .as_str()
+                .unwrap_or_else(|| panic!("{name}: no error"));
+            assert!(err.contains(name.as_str()), "{err}");
+            assert_eq!(entry["detections"].as_array().unwrap().len(), 0);
+        }
+        let last = entries.last().unwrap();
+        assert!(last.get("error").is_none());
+        let mut ids: Vec<u64> = last["detections"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|d| d["id"].as_u64().unwrap())
+            .collect();
+        ids.sort_unstable();
+        assert_eq!(ids, (8..=19).collect::<Vec<u64>>());
+        // Every field of the schema, once.
+        let d = &last["detections"][0];
+        for key in [
+            "id",
+            "family",
+            "hamming",
+            "decision_margin",
+            "center",
+            "corners",
+            "pose",
+        ] {
+            assert!(d.get(key).is_some(), "missing {key}");
+        }
+        assert_eq!(d["family"], "tag36h11");
+        assert_eq!(d["corners"].as_array().unwrap().len(), 4);
+        assert!(d["pose"].is_null());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains("zero.png"), "{stderr}");
+    }
+
+    #[test]
+    fn wrong_family_names_the_known_ones() {
+        let good = testdata("visp-realsense/AprilTag.png")
+            .display()
+            .to_string();
+        let out = quadboat(&["detect", "--family", "tag36h12", &good]);
+        assert_eq!(out.status.code(), Some(2));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.contains("tag36h12") && stderr.contains("tagStandard41h12"),
+            "{stderr}"
+        );
+        // --camera without --tag-size is refused by the argument parser.
+        let out = quadboat(&["detect", "--camera", "cam.yaml", &good]);
+        assert_ne!(out.status.code(), Some(0));
+    }
+
+    #[test]
+    fn poses_with_a_camera_file_match_the_visp_reference() {
+        let dir = tempfile::tempdir().unwrap();
+        let cam = dir.path().join("realsense.yaml");
+        std::fs::write(
+            &cam,
+            "image_width: 640\nimage_height: 480\ncamera_name: realsense\n\
+             camera_matrix:\n  rows: 3\n  cols: 3\n  data: [615.1674805, 0, 312.1889954, 0, 615.1675415, 243.4373779, 0, 0, 1]\n\
+             distortion_model: plumb_bob\n\
+             distortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [0, 0, 0, 0, 0]\n",
+        )
+        .unwrap();
+        let good = testdata("visp-realsense/AprilTag.png")
+            .display()
+            .to_string();
+        let out = quadboat(&[
+            "detect",
+            "--json",
+            "--decimate",
+            "1",
+            "--camera",
+            cam.to_str().unwrap(),
+            "--tag-size",
+            "0.053",
+            &good,
+        ]);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v = json(&out);
+        let dets = v[0]["detections"].as_array().unwrap();
+        let tag8 = dets.iter().find(|d| d["id"] == 8).unwrap();
+        let t: Vec<f64> = tag8["pose"]["t"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        let q: Vec<f64> = tag8["pose"]["q"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        // ground_truth_pose.txt, tag 8.
+        let truth = [-0.02337223475, -0.1727708343, 0.5605219405];
+        for (a, b) in t.iter().zip(truth) {
+            assert!((a - b).abs() < 0.005, "{t:?}");
+        }
+        assert!((q.iter().map(|x| x * x).sum::<f64>() - 1.0).abs() < 1e-9);
+        // The table form names each image and its tags.
+        let out = quadboat(&["detect", "--decimate", "1", &good]);
+        let table = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            table.contains("12 tag(s)") && table.contains("tag36h11"),
+            "{table}"
+        );
+    }
+}

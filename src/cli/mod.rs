@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+pub mod detect;
 pub mod vehicle;
 
 /// Exit status for bad input (unreadable or invalid files, bad arguments).
@@ -22,11 +23,14 @@ pub struct Cli {
 pub enum Command {
     /// Print the vehicle's derived figures: leg reach, body heights, widths, thrust envelope.
     Vehicle(vehicle::VehicleArgs),
+    /// Detect AprilTags in images; with a camera and tag size, also their poses.
+    Detect(detect::DetectArgs),
 }
 
 /// Runs the parsed command.
 pub fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Vehicle(args) => args.execute(),
+        Command::Detect(args) => args.execute(),
     }
 }
