@@ -250,7 +250,7 @@ impl Renderer {
             .collect();
         let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
         let water = water_texture(w, h, &settings, &mut rng);
-        let noise_table = (0..NOISE_TABLE_LEN)
+        let noise_table = (0..NOISE_TABLE_LEN + w)
             .map(|_| {
                 let v: f64 = StandardNormal.sample(&mut rng);
                 v as f32
@@ -362,14 +362,12 @@ impl Renderer {
         {
             // One random offset per row into the noise table: white noise across a row,
             // independent rows, at a tiny fraction of the cost of a normal draw per pixel.
+            // The table is padded by a row, so the slice never wraps.
             let offset = self.rng.gen_range(0..NOISE_TABLE_LEN);
-            for (k, (o, &v)) in out.iter_mut().zip(src).enumerate() {
-                let n = if sigma > 0.0 {
-                    sigma * table[(offset + k) & (NOISE_TABLE_LEN - 1)]
-                } else {
-                    0.0
-                };
-                *o = (v + n).round().clamp(0.0, 255.0) as u8;
+            let noise = &table[offset..offset + w];
+            for ((o, &v), &n) in out.iter_mut().zip(src).zip(noise) {
+                // Round half up; the clamp keeps the cast exact (and maps NaN to 0).
+                *o = (v + sigma * n + 0.5).clamp(0.0, 255.0) as u8;
             }
         }
         Ok(RenderedFrame { image, truth })
