@@ -214,6 +214,10 @@ impl FamilyLayout {
         let side = i64::from(self.width_at_border) + if self.reversed_border { 0 } else { 2 };
         let lo = (tw - side) / 2;
         let hi = lo + side - 1;
+        if tw <= 0 || side > tw || side < 1 || i64::from(self.width_at_border) > tw {
+            // Not a layout of the C library (its fields are public): nothing to draw.
+            return None;
+        }
         let mut cells = vec![false; (tw * tw) as usize];
         for y in lo..=hi {
             for x in lo..=hi {
@@ -732,8 +736,8 @@ impl Detector {
         let align = self.roi_alignment_px();
         let x0 = roi.x0 - roi.x0 % align;
         let y0 = roi.y0 - roi.y0 % align;
-        let w = (roi.width + (roi.x0 - x0)).min(width - x0);
-        let h = (roi.height + (roi.y0 - y0)).min(height - y0);
+        let w = roi.width.saturating_add(roi.x0 - x0).min(width - x0);
+        let h = roi.height.saturating_add(roi.y0 - y0).min(height - y0);
         let window = image::imageops::crop_imm(image, x0, y0, w, h).to_image();
         let mut detections = self.detect(&window);
         for d in &mut detections {

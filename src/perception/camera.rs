@@ -328,7 +328,8 @@ fn opencv_yaml_to_plain(text: &str) -> String {
     text.lines()
         .map(|line| {
             if line.trim_start().starts_with("%YAML") {
-                format!("#{}", &line[1.min(line.len())..])
+                // Same byte length: '%' and '#' are both one byte.
+                line.replacen('%', "#", 1)
             } else {
                 line.replace("!!opencv-matrix", "               ")
             }
@@ -640,6 +641,11 @@ avg_reprojection_error: 0.31
         for (a, b) in plain.lines().zip(OPENCV.lines()) {
             assert_eq!(a.len(), b.len());
         }
+        // A directive after a multi-byte space is rewritten, not sliced mid-character.
+        assert_eq!(
+            opencv_yaml_to_plain("\u{3000}%YAML:1.0"),
+            "\u{3000}#YAML:1.0"
+        );
     }
 
     #[test]

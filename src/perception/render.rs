@@ -243,11 +243,17 @@ impl Renderer {
         let corners: Vec<Point2<f64>> = (0..=h)
             .flat_map(|j| (0..=w).map(move |i| Point2::new(i as f64 - 0.5, j as f64 - 0.5)))
             .collect();
-        let corner_rays = camera
+        let corner_rays: Vec<[f64; 2]> = camera
             .undistort_normalized(&corners)?
             .into_iter()
             .map(|p| [p.x, p.y])
             .collect();
+        if corner_rays.len() != corners.len() {
+            return Err(RenderError::Camera(CameraError::OpenCv {
+                operation: "undistortPoints",
+                message: format!("{} points in, {} out", corners.len(), corner_rays.len()),
+            }));
+        }
         let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
         let water = water_texture(w, h, &settings, &mut rng);
         let noise_table = (0..NOISE_TABLE_LEN + w)
