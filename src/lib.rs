@@ -34,6 +34,7 @@ pub mod config;
 pub mod control;
 pub mod mission;
 pub mod model;
+pub mod perception;
 pub mod plant;
 pub mod sim;
 pub mod telemetry;

@@ -4,4 +4,5 @@ mod allocation;
 mod cli;
 mod kinematics;
 mod mpc;
+mod perception;
 mod sim;
