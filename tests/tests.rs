@@ -5,3 +5,4 @@ mod cli;
 mod kinematics;
 mod mpc;
 mod sim;
+mod telemetry;

@@ -1,8 +1,20 @@
-//! Output for people and machines: terminal tables now; the recorder, CSV/JSON writers and
-//! plots join it as the run loop grows.
+//! Output for people and machines: terminal tables, the run recorder with its CSV and JSON
+//! Lines files, summary JSON, the statistics of the paper's error table, and the paper's
+//! plots as PNG and SVG.
 
+pub mod plot;
 pub mod record;
+pub mod stats;
 pub mod table;
+pub mod writer;
 
+pub use plot::{
+    plot_effort, plot_errors, plot_joints, plot_top_view, PlotError, PlotFiles, PlotSize,
+};
 pub use record::{Event, Scene, TelemetryRow};
+pub use stats::{
+    control_effort, settling_time_s, tracking_errors, tracking_stats, ErrorStats, StatsError,
+    TrackingErrors, TrackingStats,
+};
 pub use table::Table;
+pub use writer::{write_json, RunRecorder, WriteError, TELEMETRY_COLUMNS};
