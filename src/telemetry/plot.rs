@@ -25,7 +25,7 @@ const MARGIN_PX: u32 = 12;
 /// Height of the x-axis label area, px.
 const X_LABEL_AREA_PX: u32 = 42;
 /// Width of the y-axis label area, px.
-const Y_LABEL_AREA_PX: u32 = 64;
+const Y_LABEL_AREA_PX: u32 = 76;
 /// Title font size, px.
 const TITLE_PX: u32 = 22;
 /// Axis label font size, px.
@@ -274,13 +274,13 @@ struct Panel<'a> {
     area: bool,
 }
 
-/// Decimals for tick labels on an axis spanning `span`: about three significant digits of
-/// the span, at most six.
+/// Decimals for tick labels on an axis spanning `span`: enough to tell apart ticks about
+/// `span / 10` apart, at most six.
 fn tick_decimals(span: f64) -> usize {
     if !(span.is_finite() && span > 0.0) {
         return 2;
     }
-    (2.0 - span.log10().floor()).clamp(0.0, 6.0) as usize
+    (1.0 - span.log10().floor()).clamp(0.0, 6.0) as usize
 }
 
 /// A tick label with `decimals` places and no negative zero ("-0.0" reads as a sign error).
@@ -321,6 +321,8 @@ fn draw_panel<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc("time (s)")
         .y_desc(panel.y_desc)
+        .x_labels(8)
+        .y_labels(6)
         .x_label_formatter(&x_fmt)
         .y_label_formatter(&y_fmt)
         .label_style((FONT, LABEL_PX))
@@ -358,16 +360,18 @@ fn draw_panel<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Panels stacked vertically over a shared time axis.
+/// Panels over a shared time axis, laid out row by row in a grid.
 struct Stacked<'a> {
     times_s: Vec<f64>,
     panels: Vec<Panel<'a>>,
+    /// Grid `(rows, columns)`.
+    grid: (usize, usize),
 }
 
 impl Figure for Stacked<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         root.fill(&WHITE).map_err(text)?;
-        let areas = root.split_evenly((self.panels.len().max(1), 1));
+        let areas = root.split_evenly((self.grid.0.max(1), self.grid.1.max(1)));
         for (area, panel) in areas.iter().zip(&self.panels) {
             draw_panel(area, &self.times_s, panel)?;
         }
@@ -598,6 +602,7 @@ pub fn plot_errors_sized(
                 area: false,
             },
         ],
+        grid: (2, 1),
     };
     render(dir.as_ref(), "errors", size, &figure)
 }
@@ -646,6 +651,7 @@ pub fn plot_effort_sized(
                 area: true,
             },
         ],
+        grid: (2, 1),
     };
     render(dir.as_ref(), "effort", size, &figure)
 }
@@ -686,7 +692,13 @@ pub fn plot_joints_sized(
             area: false,
         })
         .collect();
-    render(dir.as_ref(), "joints", size, &Stacked { times_s, panels })
+    // Two by two: four stacked panels leave too little height for four legend entries.
+    let figure = Stacked {
+        times_s,
+        panels,
+        grid: (2, 2),
+    };
+    render(dir.as_ref(), "joints", size, &figure)
 }
 
 #[cfg(test)]
@@ -718,9 +730,10 @@ mod tests {
     fn tick_labels_have_no_negative_zero() {
         assert_eq!(tick_label(-1e-9, 2), "0.00");
         assert_eq!(tick_label(-0.25, 2), "-0.25");
-        assert_eq!(tick_decimals(2.0), 2);
+        // Ticks about 0.2, 10 and 0.005 apart.
+        assert_eq!(tick_decimals(2.0), 1);
         assert_eq!(tick_decimals(120.0), 0);
-        assert_eq!(tick_decimals(0.05), 4);
+        assert_eq!(tick_decimals(0.05), 3);
     }
 
     #[test]
