@@ -6,3 +6,4 @@ mod kinematics;
 mod mpc;
 mod perception;
 mod sim;
+mod telemetry;
