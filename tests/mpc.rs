@@ -9,7 +9,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use quadboat::control::mpc::model::euler_step;
 use quadboat::control::mpc::{
     pose_from_error, FallbackMode, FallbackReason, Mpc, MpcSettings, MpcStatus, RefPoint,
-    UpdateMode,
+    SlackGrouping, UpdateMode,
 };
 use quadboat::model::{wrap_angle, Pose2, Twist2};
 
@@ -444,9 +444,15 @@ fn fallback_uses_previous_plan_then_stops_and_counts() {
     assert_eq!(stats.stops, 2);
 
     // A caller whose own budget ran out takes the plan's next input without solving.
+    // The plan is the QP solution, inside the box only up to the solver's feasibility
+    // tolerance; the command is always clamped into the box.
     let fresh = mpc.step(&x0, &reference).unwrap();
     let out = mpc.fallback(FallbackReason::BudgetExceeded);
-    assert_eq!(out.command, fresh.planned.v[1]);
+    let s = mpc.settings();
+    let planned = fresh.planned.v[1];
+    let clamped = Vector3::from_fn(|i, _| planned[i].clamp(s.v_min[i], s.v_max[i]));
+    assert_eq!(out.command, clamped);
+    assert!((planned - clamped).norm() < 1e-7, "{planned:?}");
     assert_eq!(mpc.stats().solves, n as u64 + 4);
     assert_eq!(mpc.stats().fallbacks, n as u64 + 2);
 }
@@ -508,47 +514,98 @@ fn stop_mode_and_failed_qp_dump() {
 
 #[test]
 fn soft_state_bound_holds_exactly_when_feasible() {
-    // No cost on x_e: without a bound the error would drift at -v_d (0.03 m per step).
-    let n = 20;
-    let mut s = MpcSettings {
-        horizon_steps: n,
-        q: [0.0, 4000.0, 1000.0],
-        qn: [0.0, 4000.0, 1000.0],
-        ..MpcSettings::default()
-    };
-    let reference: Vec<RefPoint> = (0..=n)
-        .map(|k| {
-            RefPoint::new(
-                Pose2::new(0.03 * k as f64, 0.0, 0.0),
-                Twist2::new(0.3, 0.0, 0.0),
-            )
+    for grouping in [SlackGrouping::PerStage, SlackGrouping::PerComponent] {
+        // No cost on x_e: without a bound the error would drift at -v_d (0.03 m per step).
+        let n = 20;
+        let mut s = MpcSettings {
+            horizon_steps: n,
+            q: [0.0, 4000.0, 1000.0],
+            qn: [0.0, 4000.0, 1000.0],
+            ..MpcSettings::default()
+        };
+        let reference: Vec<RefPoint> = (0..=n)
+            .map(|k| {
+                RefPoint::new(
+                    Pose2::new(0.03 * k as f64, 0.0, 0.0),
+                    Twist2::new(0.3, 0.0, 0.0),
+                )
+            })
+            .collect();
+        let mut free = Mpc::new(MpcSettings {
+            state_bounds: None,
+            ..s.clone()
         })
-        .collect();
-    let mut free = Mpc::new(MpcSettings {
-        state_bounds: None,
-        ..s.clone()
-    })
-    .unwrap();
-    let drift = free.step(&Vector3::zeros(), &reference).unwrap();
-    assert!(
-        drift.planned.eta_e[n].x < -0.5,
-        "{:?}",
-        drift.planned.eta_e[n]
-    );
+        .unwrap();
+        let drift = free.step(&Vector3::zeros(), &reference).unwrap();
+        assert!(
+            drift.planned.eta_e[n].x < -0.5,
+            "{:?}",
+            drift.planned.eta_e[n]
+        );
 
-    let bounds = s.state_bounds.as_mut().unwrap();
-    bounds.eta_e_min[0] = -0.05;
-    let mut bounded = Mpc::new(s).unwrap();
-    let out = bounded.step(&Vector3::zeros(), &reference).unwrap();
-    assert_eq!(out.status, MpcStatus::Solved);
-    let lowest = out
-        .planned
-        .eta_e
-        .iter()
-        .map(|e| e.x)
-        .fold(f64::INFINITY, f64::min);
-    assert!(lowest >= -0.05 - 1e-6, "bound violated: {lowest}");
-    assert!(lowest < -0.05 + 1e-4, "bound not active: {lowest}");
+        let bounds = s.state_bounds.as_mut().unwrap();
+        bounds.eta_e_min[0] = -0.05;
+        bounds.slack_grouping = grouping;
+        let mut bounded = Mpc::new(s).unwrap();
+        let out = bounded.step(&Vector3::zeros(), &reference).unwrap();
+        assert_eq!(out.status, MpcStatus::Solved);
+        let lowest = out
+            .planned
+            .eta_e
+            .iter()
+            .map(|e| e.x)
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            lowest >= -0.05 - 1e-6,
+            "{grouping:?}: bound violated: {lowest}"
+        );
+        assert!(
+            lowest < -0.05 + 1e-4,
+            "{grouping:?}: bound not active: {lowest}"
+        );
+    }
+}
+
+#[test]
+fn soft_state_bound_recovers_from_a_start_outside_the_box_as_fast_as_allowed() {
+    // x_e starts 0.45 m beyond its bound of 0.05 m and carries no cost of its own: only the
+    // exact (L1) penalty pulls it back, so the plan drives at the full 0.8 m/s until it is
+    // inside: x_e[k] = 0.5 - 0.08 k for k <= 5, and x_e[6] reaches the box. Inside the box
+    // only the input cost is left, so where x_e settles there is determined only to the
+    // solver's gap tolerance: check that it stays in the box. Without the bound the error
+    // would not move at all.
+    for grouping in [SlackGrouping::PerStage, SlackGrouping::PerComponent] {
+        let n = 10;
+        let mut s = MpcSettings {
+            horizon_steps: n,
+            q: [0.0, 4000.0, 1000.0],
+            qn: [0.0, 4000.0, 1000.0],
+            ..MpcSettings::default()
+        };
+        let bounds = s.state_bounds.as_mut().unwrap();
+        bounds.eta_e_max[0] = 0.05;
+        bounds.slack_grouping = grouping;
+        let mut mpc = Mpc::new(s).unwrap();
+        let out = mpc
+            .step(&Vector3::new(0.5, 0.0, 0.0), &hold(Pose2::default(), n))
+            .unwrap();
+        assert_eq!(out.status, MpcStatus::Solved, "{grouping:?}");
+        for (k, e) in out.planned.eta_e.iter().enumerate() {
+            if k <= 5 {
+                let expect = 0.5 - 0.08 * k as f64;
+                assert!(
+                    (e.x - expect).abs() < 1e-6,
+                    "{grouping:?}: x_e[{k}] = {} instead of {expect}",
+                    e.x
+                );
+            } else {
+                assert!(e.x <= 0.05 + 1e-6, "{grouping:?}: x_e[{k}] = {}", e.x);
+            }
+        }
+        for v in &out.planned.v[..5] {
+            assert!((v.x + 0.8).abs() < 1e-6, "{grouping:?}: {v:?}");
+        }
+    }
 }
 
 #[test]

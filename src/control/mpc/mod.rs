@@ -45,7 +45,7 @@ pub mod model;
 mod qp;
 pub mod settings;
 
-pub use settings::{FallbackMode, MpcSettings, SoftStateBounds, UpdateMode};
+pub use settings::{FallbackMode, MpcSettings, SlackGrouping, SoftStateBounds, UpdateMode};
 
 use crate::config::{RangeError, Validate};
 use crate::model::Pose2;
@@ -248,6 +248,8 @@ fn clarabel_settings(s: &MpcSettings) -> DefaultSettings<f64> {
         // Single-threaded: deterministic, and the KKT systems are small.
         max_threads: 1,
         direct_solve_method: "qdldl".to_string(),
+        max_step_fraction: s.max_step_fraction,
+        iterative_refinement_enable: s.iterative_refinement,
         ..DefaultSettings::default()
     }
 }

@@ -1,30 +1,43 @@
 //! Layout of the sparse QP behind the MPC: variable and row indices, and the matrices with a
 //! structural entry for every coefficient that a step can change.
 //!
-//! Decision vector `z = [eta_e0 .. eta_eN, v_0 .. v_{N-1}, s_1 .. s_N]` (the slacks only with
-//! soft state bounds). Clarabel's form is `min 1/2 z^T P z + q^T z` subject to `A z + s = b`,
-//! `s` in a product of cones:
+//! Decision vector `z = [eta_e0 .. eta_eN, v_0 .. v_{N-1}, sigma]`, where `sigma` holds the
+//! scaled slacks (only with soft state bounds): one per stage, or one per stage and
+//! component ([`SlackGrouping`]). Clarabel's form is `min 1/2 z^T P z + q^T z` subject to
+//! `A z + s = b`, `s` in a product of cones:
 //! - zero cone: `eta_e0 = measured` (3 rows), then for `k < N` the linearised Euler map
 //!   `A_k eta_ek + B_k v_k - eta_e{k+1} = -c_k` (3 rows each);
 //! - non-negative cone: `v_k <= v_max`, `-v_k <= -v_min` (6 rows per stage), and with soft
-//!   bounds, for `k = 1..N`: `eta_ek - s_k <= eta_max`, `-eta_ek - s_k <= -eta_min`,
-//!   `-s_k <= 0` (9 rows per stage).
+//!   bounds, for `k = 1..N`: `eta_ek - sigma_j / S <= eta_max`, `-eta_ek - sigma_j / S <=
+//!   -eta_min` (6 rows per stage, `j` the slack of that bound), then `-sigma_j <= 0` (one row
+//!   per slack).
+//!
+//! The violation in m or rad is `sigma / S` with `S = `[`SLACK_SCALE`]; its cost
+//! `l1 s + l2 s^2` becomes `(l1 / S) sigma + (l2 / S^2) sigma^2`. The scaling changes
+//! neither the optimum nor the plan, only the interior-point path: unscaled, the sign row of an
+//! idle slack carries a multiplier equal to `l1` (1e5), far from every other multiplier, and
+//! the solver needed two more iterations (10 instead of 8 at `N = 20`, BENCHMARKS-mpc.md).
 //!
 //! `P` and `q` never change (the cost is on the error itself); each step rewrites the
 //! Jacobian entries of `A` and the right-hand side `b`.
 
 use super::model::{A_PATTERN, B_PATTERN};
-use super::settings::MpcSettings;
+use super::settings::{MpcSettings, SlackGrouping};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{NonnegativeConeT, SupportedConeT, ZeroConeT};
+
+/// Solver slack per unit of bound violation (per m, or per rad); see the module docs. Chosen
+/// by measurement: iterations at `N = 20` fall from 10 (scale 1) to 8 (1e5) and 6 (1e6) with
+/// `max_step_fraction = 0.999`, and stay there up to 1e8.
+pub(crate) const SLACK_SCALE: f64 = 1e6;
 
 /// Index arithmetic of the decision vector and the constraint rows.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Layout {
     /// Horizon `N`.
     pub steps: usize,
-    /// Whether slack variables and soft state rows exist.
-    pub soft: bool,
+    /// How slacks are shared, or `None` without soft state bounds.
+    pub slack: Option<SlackGrouping>,
 }
 
 impl Layout {
@@ -34,18 +47,38 @@ impl Layout {
     pub fn u(&self, k: usize, i: usize) -> usize {
         3 * (self.steps + 1) + 3 * k + i
     }
-    /// Slack of stage `k` in `1..=N`.
+    /// First slack variable.
+    pub fn s0(&self) -> usize {
+        3 * (self.steps + 1) + 3 * self.steps
+    }
+    /// The slack of the bounds on component `i` of `eta_e[k]`, `k` in `1..=N` (only with
+    /// soft bounds).
     pub fn s(&self, k: usize, i: usize) -> usize {
-        3 * (self.steps + 1) + 3 * self.steps + 3 * (k - 1) + i
+        match self.slack {
+            Some(SlackGrouping::PerComponent) => self.s0() + 3 * (k - 1) + i,
+            _ => self.s0() + (k - 1),
+        }
+    }
+    pub fn n_slacks(&self) -> usize {
+        match self.slack {
+            None => 0,
+            Some(SlackGrouping::PerStage) => self.steps,
+            Some(SlackGrouping::PerComponent) => 3 * self.steps,
+        }
     }
     pub fn n_vars(&self) -> usize {
-        3 * (self.steps + 1) + 3 * self.steps + if self.soft { 3 * self.steps } else { 0 }
+        self.s0() + self.n_slacks()
     }
     pub fn n_eq(&self) -> usize {
         3 + 3 * self.steps
     }
     pub fn n_rows(&self) -> usize {
-        self.n_eq() + 6 * self.steps + if self.soft { 9 * self.steps } else { 0 }
+        let soft_rows = if self.slack.is_some() {
+            6 * self.steps + self.n_slacks()
+        } else {
+            0
+        };
+        self.n_eq() + 6 * self.steps + soft_rows
     }
     /// First row of the dynamics of stage `k`.
     pub fn dyn_row(&self, k: usize) -> usize {
@@ -125,7 +158,7 @@ impl QpData {
         let bounds = settings.state_bounds.as_ref();
         let layout = Layout {
             steps: n,
-            soft: bounds.is_some(),
+            slack: bounds.map(|b| b.slack_grouping),
         };
         let nv = layout.n_vars();
 
@@ -144,11 +177,10 @@ impl QpData {
             }
         }
         if let Some(sb) = bounds {
-            for k in 1..=n {
-                for i in 0..3 {
-                    p_trip.push(layout.s(k, i), layout.s(k, i), 2.0 * sb.slack_l2_weight);
-                    q[layout.s(k, i)] = sb.slack_l1_weight;
-                }
+            let s0 = layout.s0();
+            for (j, qj) in q.iter_mut().enumerate().skip(s0) {
+                p_trip.push(j, j, 2.0 * sb.slack_l2_weight / (SLACK_SCALE * SLACK_SCALE));
+                *qj = sb.slack_l1_weight / SLACK_SCALE;
             }
         }
         let (p, _) = p_trip.build();
@@ -190,17 +222,21 @@ impl QpData {
             }
         }
         if let Some(sb) = bounds {
+            let to_violation = 1.0 / SLACK_SCALE;
             for k in 1..=n {
                 for i in 0..3 {
                     a_trip.push(row, layout.x(k, i), 1.0);
-                    a_trip.push(row, layout.s(k, i), -1.0);
+                    a_trip.push(row, layout.s(k, i), -to_violation);
                     b[row] = sb.eta_e_max[i];
                     a_trip.push(row + 1, layout.x(k, i), -1.0);
-                    a_trip.push(row + 1, layout.s(k, i), -1.0);
+                    a_trip.push(row + 1, layout.s(k, i), -to_violation);
                     b[row + 1] = -sb.eta_e_min[i];
-                    a_trip.push(row + 2, layout.s(k, i), -1.0);
-                    row += 3;
+                    row += 2;
                 }
+            }
+            for j in layout.s0()..layout.n_vars() {
+                a_trip.push(row, j, -1.0);
+                row += 1;
             }
         }
         debug_assert_eq!(row, rows);
@@ -255,6 +291,90 @@ mod tests {
                     assert_eq!((row, col), (r0 + r, qp.layout.u(k, c)));
                 }
             }
+        }
+    }
+
+    /// `M z` for a CSC matrix (full storage).
+    fn mul(m: &CscMatrix<f64>, z: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; m.m];
+        for (col, zc) in z.iter().enumerate().take(m.n) {
+            for nz in m.colptr[col]..m.colptr[col + 1] {
+                out[m.rowval[nz]] += m.nzval[nz] * zc;
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn scaled_slacks_give_the_physical_soft_bound_and_its_cost() {
+        // With the slack of each bound set to a physical violation s, the soft rows must read
+        // `eta_max + s - eta >= 0` and `eta - eta_min + s >= 0`, and the slack part of the
+        // cost must be `l1 s + l2 s^2` summed over the slacks.
+        for grouping in [SlackGrouping::PerStage, SlackGrouping::PerComponent] {
+            let n = 3;
+            let mut settings = MpcSettings {
+                horizon_steps: n,
+                ..MpcSettings::default()
+            };
+            let sb = settings.state_bounds.as_mut().unwrap();
+            sb.slack_grouping = grouping;
+            sb.slack_l1_weight = 7.0;
+            sb.slack_l2_weight = 3.0;
+            let sb = sb.clone();
+            let qp = QpData::new(&settings);
+            let layout = qp.layout;
+            let n_slacks = if grouping == SlackGrouping::PerStage {
+                n
+            } else {
+                3 * n
+            };
+            assert_eq!(layout.n_slacks(), n_slacks);
+            let mut z = vec![0.0; layout.n_vars()];
+            let eta = |k: usize, i: usize| 0.1 * k as f64 - 0.7 * i as f64 + 0.05;
+            for k in 0..=n {
+                for i in 0..3 {
+                    z[layout.x(k, i)] = eta(k, i);
+                }
+            }
+            let violation = |j: usize| 0.02 * (j + 1) as f64;
+            for j in 0..n_slacks {
+                z[layout.s0() + j] = violation(j) * SLACK_SCALE;
+            }
+            let az = mul(&qp.a, &z);
+            let pz = mul(&qp.p, &z); // P holds only a diagonal: triangle = full
+            let cost: f64 = (layout.s0()..layout.n_vars())
+                .map(|j| 0.5 * z[j] * pz[j] + qp.q[j] * z[j])
+                .sum();
+            let truth: f64 = (0..n_slacks)
+                .map(|j| {
+                    sb.slack_l1_weight * violation(j) + sb.slack_l2_weight * violation(j).powi(2)
+                })
+                .sum();
+            assert!(
+                (cost - truth).abs() < 1e-12 * truth.max(1.0),
+                "{cost} vs {truth}"
+            );
+            let mut row = layout.n_eq() + 6 * n;
+            for k in 1..=n {
+                for i in 0..3 {
+                    let j = if grouping == SlackGrouping::PerStage {
+                        k - 1
+                    } else {
+                        3 * (k - 1) + i
+                    };
+                    let s = violation(j);
+                    let upper = qp.b[row] - az[row];
+                    let lower = qp.b[row + 1] - az[row + 1];
+                    assert!((upper - (sb.eta_e_max[i] + s - eta(k, i))).abs() < 1e-12);
+                    assert!((lower - (eta(k, i) - sb.eta_e_min[i] + s)).abs() < 1e-12);
+                    row += 2;
+                }
+            }
+            for j in 0..n_slacks {
+                assert!((qp.b[row] - az[row] - z[layout.s0() + j]).abs() < 1e-9);
+                row += 1;
+            }
+            assert_eq!(row, layout.n_rows());
         }
     }
 }

@@ -29,15 +29,28 @@ pub enum UpdateMode {
     Rebuild,
 }
 
-/// Soft box bounds on the error state `eta_e[k]`, `k = 1..N`, enforced through one
-/// non-negative slack per component and stage: `eta_min - s <= eta_e <= eta_max + s`.
+/// Which bounds share one slack variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SlackGrouping {
+    /// One slack per stage `k`, shared by the six bounds of `eta_e[k]`: the stage pays for its
+    /// largest violation (m and rad counted alike). `N` slacks and `N` sign rows.
+    PerStage,
+    /// One slack per stage and component, shared by its lower and upper bound. `3N` slacks and
+    /// `3N` sign rows.
+    PerComponent,
+}
+
+/// Soft box bounds on the error state `eta_e[k]`, `k = 1..N`, enforced through non-negative
+/// slacks: `eta_min - s <= eta_e <= eta_max + s`, one slack per stage or per stage and
+/// component ([`SlackGrouping`]).
 ///
 /// The slack cost is `l1 * s + l2 * s^2`. An L1 term makes the penalty exact: when the bounds
-/// can be met and `l1` exceeds the bound's Lagrange multiplier, the optimum has `s = 0` and is
-/// the hard-constrained optimum; an infeasible start (a measured error beyond the box) still
-/// gives a solution instead of an infeasible QP. The small quadratic term keeps the slack
-/// block of the Hessian non-singular. `eta_e[0]` is the measurement and is not bounded: no
-/// input could change it.
+/// can be met and `l1` exceeds the Lagrange multipliers of the bounds sharing the slack (their
+/// sum, for a shared slack), the optimum has `s = 0` and is the hard-constrained optimum; an
+/// infeasible start (a measured error beyond the box) still gives a solution instead of an
+/// infeasible QP. The small quadratic term penalises large violations more. `eta_e[0]` is the
+/// measurement and is not bounded: no input could change it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SoftStateBounds {
@@ -49,6 +62,9 @@ pub struct SoftStateBounds {
     pub slack_l1_weight: f64,
     /// Quadratic slack weight (cost per m^2, or per rad^2).
     pub slack_l2_weight: f64,
+    /// Which bounds share a slack. One per stage (the default) gives the smaller QP (`N`
+    /// slacks instead of `3N`); BENCHMARKS-mpc.md compares the two.
+    pub slack_grouping: SlackGrouping,
 }
 
 impl Default for SoftStateBounds {
@@ -58,6 +74,7 @@ impl Default for SoftStateBounds {
             eta_e_max: [5.0, 5.0, PI],
             slack_l1_weight: 1e5,
             slack_l2_weight: 1e3,
+            slack_grouping: SlackGrouping::PerStage,
         }
     }
 }
@@ -130,6 +147,15 @@ pub struct MpcSettings {
     /// Whether the solver equilibrates (rescales) the QP at build time. In-place updates
     /// reuse the scaling computed at build.
     pub equilibrate_enable: bool,
+    /// Fraction of the step to the cone boundary the interior-point method takes, in (0, 1)
+    /// (Clarabel's `max_step_fraction`). 0.999 rather than Clarabel's 0.99 saves one to two
+    /// of about ten iterations on this QP at unchanged tolerances.
+    pub max_step_fraction: f64,
+    /// Whether each linear solve of the solver is followed by iterative refinement. Off by
+    /// default: on this small, well-scaled KKT system refinement costs about a third of the
+    /// step time and changes no iteration count; convergence is still judged on the true
+    /// residuals, so the tolerances above hold either way.
+    pub iterative_refinement: bool,
     /// Whether a reduced-accuracy solution (`AlmostSolved`) is applied rather than treated
     /// as a failure.
     pub accept_almost_solved: bool,
@@ -159,6 +185,8 @@ impl Default for MpcSettings {
             tol_gap_rel: 1e-8,
             tol_feas: 1e-8,
             equilibrate_enable: true,
+            max_step_fraction: 0.999,
+            iterative_refinement: false,
             accept_almost_solved: true,
             fallback: FallbackMode::PreviousPlanThenStop,
             update_mode: UpdateMode::InPlace,
@@ -219,6 +247,13 @@ impl Validate for MpcSettings {
         check_positive("tol_gap_abs", self.tol_gap_abs)?;
         check_positive("tol_gap_rel", self.tol_gap_rel)?;
         check_positive("tol_feas", self.tol_feas)?;
+        if !(self.max_step_fraction > 0.0 && self.max_step_fraction < 1.0) {
+            return Err(RangeError::new(
+                "max_step_fraction",
+                self.max_step_fraction,
+                "a number in (0, 1)",
+            ));
+        }
         Ok(())
     }
 }
@@ -267,6 +302,8 @@ mod tests {
             (Box::new(|s| s.max_iter = 0), "max_iter"),
             (Box::new(|s| s.time_limit_s = 0.0), "time_limit_s"),
             (Box::new(|s| s.tol_feas = 0.0), "tol_feas"),
+            (Box::new(|s| s.max_step_fraction = 1.0), "max_step_fraction"),
+            (Box::new(|s| s.max_step_fraction = 0.0), "max_step_fraction"),
             (
                 Box::new(|s| s.state_bounds.as_mut().unwrap().eta_e_max[1] = -6.0),
                 "state_bounds.eta_e_max[1]",
