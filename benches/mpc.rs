@@ -1,11 +1,14 @@
 //! mpc benchmarks (criterion): one closed-loop MPC step (update + solve) on the paper's
 //! circle, at N = 10, 20, 40, against a baseline that rebuilds the solver every step. A
 //! separate timed loop prints the median and 99th percentile of 2000 steps and the
-//! interior-point iteration counts.
+//! interior-point iteration counts, also for the other slack grouping and without state
+//! bounds.
 
 use criterion::{black_box, BenchmarkId, Criterion};
 use nalgebra::Vector3;
-use quadboat::control::mpc::{pose_from_error, Mpc, MpcSettings, RefPoint, UpdateMode};
+use quadboat::control::mpc::{
+    pose_from_error, Mpc, MpcSettings, RefPoint, SlackGrouping, UpdateMode,
+};
 use quadboat::model::{wrap_angle, Pose2, Twist2};
 use std::time::Instant;
 
@@ -58,18 +61,23 @@ struct Loop {
 
 impl Loop {
     fn new(n: usize, mode: UpdateMode) -> Self {
-        Self::with_state_bounds(n, mode, true)
+        Self::with_state_bounds(n, mode, Some(SlackGrouping::PerStage))
     }
 
-    /// `state_bounds = false` drops the soft state rows and slacks, to show their cost.
-    fn with_state_bounds(n: usize, mode: UpdateMode, state_bounds: bool) -> Self {
+    /// `state_rows`: `None` drops the soft state rows and slacks, to show their cost.
+    fn with_state_bounds(n: usize, mode: UpdateMode, state_rows: Option<SlackGrouping>) -> Self {
         let mut settings = MpcSettings {
             horizon_steps: n,
             update_mode: mode,
             ..MpcSettings::default()
         };
-        if !state_bounds {
-            settings.state_bounds = None;
+        match state_rows {
+            Some(grouping) => {
+                if let Some(b) = settings.state_bounds.as_mut() {
+                    b.slack_grouping = grouping;
+                }
+            }
+            None => settings.state_bounds = None,
         }
         let refs: Vec<_> = (0..500).map(|s| circle(s, n)).collect();
         let pose = pose_from_error(&Vector3::new(0.15, 0.125, 0.49), &refs[0][0].pose);
@@ -127,9 +135,10 @@ fn tail_report() {
     );
     for n in [10, 20, 40] {
         for (mode, bounds) in [
-            (UpdateMode::InPlace, true),
-            (UpdateMode::Rebuild, true),
-            (UpdateMode::InPlace, false),
+            (UpdateMode::InPlace, Some(SlackGrouping::PerStage)),
+            (UpdateMode::Rebuild, Some(SlackGrouping::PerStage)),
+            (UpdateMode::InPlace, Some(SlackGrouping::PerComponent)),
+            (UpdateMode::InPlace, None),
         ] {
             let mut lp = Loop::with_state_bounds(n, mode, bounds);
             for _ in 0..50 {
@@ -148,7 +157,11 @@ fn tail_report() {
             println!(
                 "{:<10} {:>12} {:>4} {:>12.1} {:>12.1} {:>12.1} {:>10.2} {:>10}",
                 format!("{mode:?}"),
-                if bounds { "soft" } else { "none" },
+                match bounds {
+                    Some(SlackGrouping::PerStage) => "per_stage",
+                    Some(SlackGrouping::PerComponent) => "per_comp",
+                    None => "none",
+                },
                 n,
                 percentile(&times, 0.5),
                 percentile(&times, 0.99),
