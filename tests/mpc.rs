@@ -628,3 +628,57 @@ fn settings_errors_name_the_field_at_build() {
         "{err}"
     );
 }
+
+#[test]
+fn solver_options_and_slack_groupings_give_the_bound_free_optimum() {
+    // On the circle the +-5 m, +-pi boxes never bind, so by exactness of the L1 penalty every
+    // soft-bounded variant has the optimum of the QP without state bounds. The reference
+    // solves that QP with Clarabel's own step fraction (0.99) and iterative refinement.
+    let base = MpcSettings::default();
+    let n = base.horizon_steps;
+    let reference_settings = MpcSettings {
+        state_bounds: None,
+        max_step_fraction: 0.99,
+        iterative_refinement: true,
+        ..base.clone()
+    };
+    let mut per_component = base.clone();
+    per_component.state_bounds.as_mut().unwrap().slack_grouping = SlackGrouping::PerComponent;
+    let variants = [
+        base.clone(),
+        per_component,
+        MpcSettings {
+            iterative_refinement: true,
+            ..base.clone()
+        },
+        MpcSettings {
+            max_step_fraction: 0.99,
+            ..base.clone()
+        },
+    ];
+    for (which, settings) in variants.into_iter().enumerate() {
+        let mut truth = Mpc::new(reference_settings.clone()).unwrap();
+        let mut mpc = Mpc::new(settings).unwrap();
+        let mut pose = pose_from_error(&Vector3::new(0.15, 0.125, 0.49), &circle(0.0, n)[0].pose);
+        let mut worst: f64 = 0.0;
+        for step in 0..40 {
+            let reference = circle(step as f64 * TS, n);
+            let x0 = pose.error_to(&reference[0].pose);
+            let a = mpc.step(&x0, &reference).unwrap();
+            let b = truth.step(&x0, &reference).unwrap();
+            assert_eq!(a.status, MpcStatus::Solved, "variant {which}");
+            for (pa, pb) in a.planned.v.iter().zip(&b.planned.v) {
+                worst = worst.max((pa - pb).norm());
+            }
+            for (pa, pb) in a.planned.eta_e.iter().zip(&b.planned.eta_e) {
+                worst = worst.max((pa - pb).norm());
+            }
+            pose = propagate(&pose, &a.command, TS);
+        }
+        eprintln!("variant {which}: largest plan difference {worst:.2e}");
+        assert!(
+            worst < 1e-7,
+            "variant {which}: largest plan difference {worst}"
+        );
+    }
+}
