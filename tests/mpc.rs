@@ -400,12 +400,17 @@ fn updated_solver_equals_rebuilt_solver() {
     assert!(worst < 1e-7, "largest plan difference {worst}");
 }
 
+/// `v` clamped component-wise into the input box of `s`.
+fn clamp_into(v: &Vector3<f64>, s: &MpcSettings) -> Vector3<f64> {
+    Vector3::from_fn(|i, _| v[i].clamp(s.v_min[i], s.v_max[i]))
+}
+
 #[test]
 fn fallback_uses_previous_plan_then_stops_and_counts() {
     let s = MpcSettings::default();
     let n = s.horizon_steps;
     let reference = hold(Pose2::default(), n);
-    let mut mpc = Mpc::new(s).unwrap();
+    let mut mpc = Mpc::new(s.clone()).unwrap();
     // A large offset keeps the plan non-trivial over the whole horizon.
     let x0 = Vector3::new(3.0, -2.0, 1.0);
     let good = mpc.step(&x0, &reference).unwrap();
@@ -421,7 +426,11 @@ fn fallback_uses_previous_plan_then_stops_and_counts() {
             }
         );
         assert_eq!(out.iterations, 1);
-        assert_eq!(out.command, good.planned.v[age]);
+        // The plan is the QP solution, inside the box only up to the solver's feasibility
+        // tolerance; the command is always clamped into the box.
+        let planned = good.planned.v[age];
+        assert_eq!(out.command, clamp_into(&planned, &s));
+        assert!((planned - out.command).norm() < 1e-7, "{planned:?}");
         assert_eq!(out.planned.v.len(), n - age);
     }
     for _ in 0..2 {
@@ -444,15 +453,11 @@ fn fallback_uses_previous_plan_then_stops_and_counts() {
     assert_eq!(stats.stops, 2);
 
     // A caller whose own budget ran out takes the plan's next input without solving.
-    // The plan is the QP solution, inside the box only up to the solver's feasibility
-    // tolerance; the command is always clamped into the box.
     let fresh = mpc.step(&x0, &reference).unwrap();
     let out = mpc.fallback(FallbackReason::BudgetExceeded);
-    let s = mpc.settings();
     let planned = fresh.planned.v[1];
-    let clamped = Vector3::from_fn(|i, _| planned[i].clamp(s.v_min[i], s.v_max[i]));
-    assert_eq!(out.command, clamped);
-    assert!((planned - clamped).norm() < 1e-7, "{planned:?}");
+    assert_eq!(out.command, clamp_into(&planned, &s));
+    assert!((planned - out.command).norm() < 1e-7, "{planned:?}");
     assert_eq!(mpc.stats().solves, n as u64 + 4);
     assert_eq!(mpc.stats().fallbacks, n as u64 + 2);
 }
@@ -633,13 +638,15 @@ fn settings_errors_name_the_field_at_build() {
 fn solver_options_and_slack_groupings_give_the_bound_free_optimum() {
     // On the circle the +-5 m, +-pi boxes never bind, so by exactness of the L1 penalty every
     // soft-bounded variant has the optimum of the QP without state bounds. The reference
-    // solves that QP with Clarabel's own step fraction (0.99) and iterative refinement.
+    // solves that QP with Clarabel's own defaults: step fraction 0.99, equilibration and
+    // iterative refinement on.
     let base = MpcSettings::default();
     let n = base.horizon_steps;
     let reference_settings = MpcSettings {
         state_bounds: None,
         max_step_fraction: 0.99,
         iterative_refinement: true,
+        equilibrate_enable: true,
         ..base.clone()
     };
     let mut per_component = base.clone();
@@ -653,6 +660,10 @@ fn solver_options_and_slack_groupings_give_the_bound_free_optimum() {
         },
         MpcSettings {
             max_step_fraction: 0.99,
+            ..base.clone()
+        },
+        MpcSettings {
+            equilibrate_enable: true,
             ..base.clone()
         },
     ];

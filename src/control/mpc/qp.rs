@@ -16,7 +16,8 @@
 //! `l1 s + l2 s^2` becomes `(l1 / S) sigma + (l2 / S^2) sigma^2`. The scaling changes
 //! neither the optimum nor the plan, only the interior-point path: unscaled, the sign row of an
 //! idle slack carries a multiplier equal to `l1` (1e5), far from every other multiplier, and
-//! the solver needed two more iterations (10 instead of 8 at `N = 20`, BENCHMARKS-mpc.md).
+//! the solver needs more iterations: at `N = 20`, 10 instead of 8 with Clarabel's default
+//! settings, 12 instead of 5 with the MPC's ([`SLACK_SCALE`], BENCHMARKS-mpc.md).
 //!
 //! `P` and `q` never change (the cost is on the error itself); each step rewrites the
 //! Jacobian entries of `A` and the right-hand side `b`.
@@ -27,8 +28,9 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{NonnegativeConeT, SupportedConeT, ZeroConeT};
 
 /// Solver slack per unit of bound violation (per m, or per rad); see the module docs. Chosen
-/// by measurement: iterations at `N = 20` fall from 10 (scale 1) to 8 (1e5) and 6 (1e6) with
-/// `max_step_fraction = 0.999`, and stay there up to 1e8.
+/// by measurement at `N = 20` with `max_step_fraction = 0.999`: with equilibration,
+/// iterations fall from 10 (scale 1) to 7 (1e5) and 6 (1e6 to 1e8); without it (the default)
+/// from 12 (one slack per stage) or 20 (per component) at scale 1 to 5 at 1e6.
 pub(crate) const SLACK_SCALE: f64 = 1e6;
 
 /// Index arithmetic of the decision vector and the constraint rows.

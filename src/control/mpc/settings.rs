@@ -145,7 +145,9 @@ pub struct MpcSettings {
     /// Primal and dual feasibility tolerance of the solver (dimensionless, scaled residual).
     pub tol_feas: f64,
     /// Whether the solver equilibrates (rescales) the QP at build time. In-place updates
-    /// reuse the scaling computed at build.
+    /// reuse the scaling computed at build. Off by default: without it Clarabel needs 5
+    /// instead of 6 iterations on this QP at `N = 20` (BENCHMARKS-mpc.md), at unchanged
+    /// tolerances, and its plans agree with the equilibrated solve to 1e-7 (tests).
     pub equilibrate_enable: bool,
     /// Fraction of the step to the cone boundary the interior-point method takes, in (0, 1)
     /// (Clarabel's `max_step_fraction`). 0.999 rather than Clarabel's 0.99 saves one to two
@@ -184,7 +186,7 @@ impl Default for MpcSettings {
             tol_gap_abs: 1e-8,
             tol_gap_rel: 1e-8,
             tol_feas: 1e-8,
-            equilibrate_enable: true,
+            equilibrate_enable: false,
             max_step_fraction: 0.999,
             iterative_refinement: false,
             accept_almost_solved: true,
