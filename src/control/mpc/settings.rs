@@ -286,6 +286,13 @@ mod tests {
         assert_eq!(s.ts_s, 0.1);
         let back: MpcSettings = serde_yaml::from_str(&serde_yaml::to_string(&s).unwrap()).unwrap();
         assert_eq!(back, s);
+        let text = "iterative_refinement: true\nstate_bounds:\n  slack_grouping: per_component\n";
+        let s: MpcSettings = parse_yaml(text, Path::new("mpc.yml")).unwrap();
+        assert!(s.iterative_refinement);
+        assert_eq!(
+            s.state_bounds.as_ref().unwrap().slack_grouping,
+            SlackGrouping::PerComponent
+        );
         let err = parse_yaml::<MpcSettings>("horizon: 3\n", Path::new("mpc.yml")).unwrap_err();
         assert!(err.to_string().contains("horizon"), "{err}");
     }
