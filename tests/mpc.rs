@@ -9,7 +9,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use quadboat::control::mpc::model::euler_step;
 use quadboat::control::mpc::{
     pose_from_error, FallbackMode, FallbackReason, Mpc, MpcSettings, MpcStatus, RefPoint,
-    UpdateMode,
+    SlackGrouping, UpdateMode,
 };
 use quadboat::model::{wrap_angle, Pose2, Twist2};
 
@@ -400,12 +400,17 @@ fn updated_solver_equals_rebuilt_solver() {
     assert!(worst < 1e-7, "largest plan difference {worst}");
 }
 
+/// `v` clamped component-wise into the input box of `s`.
+fn clamp_into(v: &Vector3<f64>, s: &MpcSettings) -> Vector3<f64> {
+    Vector3::from_fn(|i, _| v[i].clamp(s.v_min[i], s.v_max[i]))
+}
+
 #[test]
 fn fallback_uses_previous_plan_then_stops_and_counts() {
     let s = MpcSettings::default();
     let n = s.horizon_steps;
     let reference = hold(Pose2::default(), n);
-    let mut mpc = Mpc::new(s).unwrap();
+    let mut mpc = Mpc::new(s.clone()).unwrap();
     // A large offset keeps the plan non-trivial over the whole horizon.
     let x0 = Vector3::new(3.0, -2.0, 1.0);
     let good = mpc.step(&x0, &reference).unwrap();
@@ -421,7 +426,11 @@ fn fallback_uses_previous_plan_then_stops_and_counts() {
             }
         );
         assert_eq!(out.iterations, 1);
-        assert_eq!(out.command, good.planned.v[age]);
+        // The plan is the QP solution, inside the box only up to the solver's feasibility
+        // tolerance; the command is always clamped into the box.
+        let planned = good.planned.v[age];
+        assert_eq!(out.command, clamp_into(&planned, &s));
+        assert!((planned - out.command).norm() < 1e-7, "{planned:?}");
         assert_eq!(out.planned.v.len(), n - age);
     }
     for _ in 0..2 {
@@ -446,7 +455,9 @@ fn fallback_uses_previous_plan_then_stops_and_counts() {
     // A caller whose own budget ran out takes the plan's next input without solving.
     let fresh = mpc.step(&x0, &reference).unwrap();
     let out = mpc.fallback(FallbackReason::BudgetExceeded);
-    assert_eq!(out.command, fresh.planned.v[1]);
+    let planned = fresh.planned.v[1];
+    assert_eq!(out.command, clamp_into(&planned, &s));
+    assert!((planned - out.command).norm() < 1e-7, "{planned:?}");
     assert_eq!(mpc.stats().solves, n as u64 + 4);
     assert_eq!(mpc.stats().fallbacks, n as u64 + 2);
 }
@@ -508,47 +519,98 @@ fn stop_mode_and_failed_qp_dump() {
 
 #[test]
 fn soft_state_bound_holds_exactly_when_feasible() {
-    // No cost on x_e: without a bound the error would drift at -v_d (0.03 m per step).
-    let n = 20;
-    let mut s = MpcSettings {
-        horizon_steps: n,
-        q: [0.0, 4000.0, 1000.0],
-        qn: [0.0, 4000.0, 1000.0],
-        ..MpcSettings::default()
-    };
-    let reference: Vec<RefPoint> = (0..=n)
-        .map(|k| {
-            RefPoint::new(
-                Pose2::new(0.03 * k as f64, 0.0, 0.0),
-                Twist2::new(0.3, 0.0, 0.0),
-            )
+    for grouping in [SlackGrouping::PerStage, SlackGrouping::PerComponent] {
+        // No cost on x_e: without a bound the error would drift at -v_d (0.03 m per step).
+        let n = 20;
+        let mut s = MpcSettings {
+            horizon_steps: n,
+            q: [0.0, 4000.0, 1000.0],
+            qn: [0.0, 4000.0, 1000.0],
+            ..MpcSettings::default()
+        };
+        let reference: Vec<RefPoint> = (0..=n)
+            .map(|k| {
+                RefPoint::new(
+                    Pose2::new(0.03 * k as f64, 0.0, 0.0),
+                    Twist2::new(0.3, 0.0, 0.0),
+                )
+            })
+            .collect();
+        let mut free = Mpc::new(MpcSettings {
+            state_bounds: None,
+            ..s.clone()
         })
-        .collect();
-    let mut free = Mpc::new(MpcSettings {
-        state_bounds: None,
-        ..s.clone()
-    })
-    .unwrap();
-    let drift = free.step(&Vector3::zeros(), &reference).unwrap();
-    assert!(
-        drift.planned.eta_e[n].x < -0.5,
-        "{:?}",
-        drift.planned.eta_e[n]
-    );
+        .unwrap();
+        let drift = free.step(&Vector3::zeros(), &reference).unwrap();
+        assert!(
+            drift.planned.eta_e[n].x < -0.5,
+            "{:?}",
+            drift.planned.eta_e[n]
+        );
 
-    let bounds = s.state_bounds.as_mut().unwrap();
-    bounds.eta_e_min[0] = -0.05;
-    let mut bounded = Mpc::new(s).unwrap();
-    let out = bounded.step(&Vector3::zeros(), &reference).unwrap();
-    assert_eq!(out.status, MpcStatus::Solved);
-    let lowest = out
-        .planned
-        .eta_e
-        .iter()
-        .map(|e| e.x)
-        .fold(f64::INFINITY, f64::min);
-    assert!(lowest >= -0.05 - 1e-6, "bound violated: {lowest}");
-    assert!(lowest < -0.05 + 1e-4, "bound not active: {lowest}");
+        let bounds = s.state_bounds.as_mut().unwrap();
+        bounds.eta_e_min[0] = -0.05;
+        bounds.slack_grouping = grouping;
+        let mut bounded = Mpc::new(s).unwrap();
+        let out = bounded.step(&Vector3::zeros(), &reference).unwrap();
+        assert_eq!(out.status, MpcStatus::Solved);
+        let lowest = out
+            .planned
+            .eta_e
+            .iter()
+            .map(|e| e.x)
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            lowest >= -0.05 - 1e-6,
+            "{grouping:?}: bound violated: {lowest}"
+        );
+        assert!(
+            lowest < -0.05 + 1e-4,
+            "{grouping:?}: bound not active: {lowest}"
+        );
+    }
+}
+
+#[test]
+fn soft_state_bound_recovers_from_a_start_outside_the_box_as_fast_as_allowed() {
+    // x_e starts 0.45 m beyond its bound of 0.05 m and carries no cost of its own: only the
+    // exact (L1) penalty pulls it back, so the plan drives at the full 0.8 m/s until it is
+    // inside: x_e[k] = 0.5 - 0.08 k for k <= 5, and x_e[6] reaches the box. Inside the box
+    // only the input cost is left, so where x_e settles there is determined only to the
+    // solver's gap tolerance: check that it stays in the box. Without the bound the error
+    // would not move at all.
+    for grouping in [SlackGrouping::PerStage, SlackGrouping::PerComponent] {
+        let n = 10;
+        let mut s = MpcSettings {
+            horizon_steps: n,
+            q: [0.0, 4000.0, 1000.0],
+            qn: [0.0, 4000.0, 1000.0],
+            ..MpcSettings::default()
+        };
+        let bounds = s.state_bounds.as_mut().unwrap();
+        bounds.eta_e_max[0] = 0.05;
+        bounds.slack_grouping = grouping;
+        let mut mpc = Mpc::new(s).unwrap();
+        let out = mpc
+            .step(&Vector3::new(0.5, 0.0, 0.0), &hold(Pose2::default(), n))
+            .unwrap();
+        assert_eq!(out.status, MpcStatus::Solved, "{grouping:?}");
+        for (k, e) in out.planned.eta_e.iter().enumerate() {
+            if k <= 5 {
+                let expect = 0.5 - 0.08 * k as f64;
+                assert!(
+                    (e.x - expect).abs() < 1e-6,
+                    "{grouping:?}: x_e[{k}] = {} instead of {expect}",
+                    e.x
+                );
+            } else {
+                assert!(e.x <= 0.05 + 1e-6, "{grouping:?}: x_e[{k}] = {}", e.x);
+            }
+        }
+        for v in &out.planned.v[..5] {
+            assert!((v.x + 0.8).abs() < 1e-6, "{grouping:?}: {v:?}");
+        }
+    }
 }
 
 #[test]
@@ -570,4 +632,64 @@ fn settings_errors_name_the_field_at_build() {
         err.contains("mpc.yml:2:1") && err.contains("v_max[1]"),
         "{err}"
     );
+}
+
+#[test]
+fn solver_options_and_slack_groupings_give_the_bound_free_optimum() {
+    // On the circle the +-5 m, +-pi boxes never bind, so by exactness of the L1 penalty every
+    // soft-bounded variant has the optimum of the QP without state bounds. The reference
+    // solves that QP with Clarabel's own defaults: step fraction 0.99, equilibration and
+    // iterative refinement on.
+    let base = MpcSettings::default();
+    let n = base.horizon_steps;
+    let reference_settings = MpcSettings {
+        state_bounds: None,
+        max_step_fraction: 0.99,
+        iterative_refinement: true,
+        equilibrate_enable: true,
+        ..base.clone()
+    };
+    let mut per_component = base.clone();
+    per_component.state_bounds.as_mut().unwrap().slack_grouping = SlackGrouping::PerComponent;
+    let variants = [
+        base.clone(),
+        per_component,
+        MpcSettings {
+            iterative_refinement: true,
+            ..base.clone()
+        },
+        MpcSettings {
+            max_step_fraction: 0.99,
+            ..base.clone()
+        },
+        MpcSettings {
+            equilibrate_enable: true,
+            ..base.clone()
+        },
+    ];
+    for (which, settings) in variants.into_iter().enumerate() {
+        let mut truth = Mpc::new(reference_settings.clone()).unwrap();
+        let mut mpc = Mpc::new(settings).unwrap();
+        let mut pose = pose_from_error(&Vector3::new(0.15, 0.125, 0.49), &circle(0.0, n)[0].pose);
+        let mut worst: f64 = 0.0;
+        for step in 0..40 {
+            let reference = circle(step as f64 * TS, n);
+            let x0 = pose.error_to(&reference[0].pose);
+            let a = mpc.step(&x0, &reference).unwrap();
+            let b = truth.step(&x0, &reference).unwrap();
+            assert_eq!(a.status, MpcStatus::Solved, "variant {which}");
+            for (pa, pb) in a.planned.v.iter().zip(&b.planned.v) {
+                worst = worst.max((pa - pb).norm());
+            }
+            for (pa, pb) in a.planned.eta_e.iter().zip(&b.planned.eta_e) {
+                worst = worst.max((pa - pb).norm());
+            }
+            pose = propagate(&pose, &a.command, TS);
+        }
+        eprintln!("variant {which}: largest plan difference {worst:.2e}");
+        assert!(
+            worst < 1e-7,
+            "variant {which}: largest plan difference {worst}"
+        );
+    }
 }
