@@ -3,6 +3,7 @@
 mod allocation;
 mod cli;
 mod kinematics;
+mod mission;
 mod mpc;
 mod perception;
 mod sim;

@@ -3,7 +3,9 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+pub mod check;
 pub mod detect;
+pub mod run;
 pub mod vehicle;
 
 /// Exit status for bad input (unreadable or invalid files, bad arguments).
@@ -21,6 +23,10 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Run a YAML mission in the simulator and write its report.
+    Run(run::RunArgs),
+    /// Validate mission files without running them.
+    Check(check::CheckArgs),
     /// Print the vehicle's derived figures: leg reach, body heights, widths, thrust envelope.
     Vehicle(vehicle::VehicleArgs),
     /// Detect AprilTags in images; with a camera and tag size, also their poses.
@@ -30,6 +36,8 @@ pub enum Command {
 /// Runs the parsed command.
 pub fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
+        Command::Run(args) => args.execute(),
+        Command::Check(args) => args.execute(),
         Command::Vehicle(args) => args.execute(),
         Command::Detect(args) => args.execute(),
     }

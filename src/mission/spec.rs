@@ -81,6 +81,16 @@ impl WorldSpec {
 }
 
 /// Rates and controller settings.
+///
+/// The MPC's default here differs from the paper's in one number: `Qv`. With the paper's
+/// `Q = diag(4000, 4000, 1000)` and `Qv = diag(0.01, 0.01, 0.01)` the MPC is dead-beat: it
+/// plans to remove the whole error within one 0.1 s step. The simulated thrusters (10 N,
+/// 0.15 s lag) under velocity loops of 0.3 s cannot follow that, and the cascade oscillates
+/// (pool circle: 0.19 m mean distance error, saturated thrusters). `Qv = Q / 4` makes the
+/// MPC remove about 18 % of the error per step (a 0.55 s time constant) and tracks the pool
+/// circle to a few millimetres; `Qv = Q` is stable too but lags (16 mm), since the paper's
+/// cost penalises the whole velocity, feed-forward included; `Qv = Q / 40` oscillates again.
+/// Set `control.mpc.qv` to the paper's values to reproduce that behaviour.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControlSpec {
@@ -103,7 +113,10 @@ impl Default for ControlSpec {
         Self {
             physics_rate_hz: 200.0,
             control_rate_hz: 50.0,
-            mpc: MpcSettings::default(),
+            mpc: MpcSettings {
+                qv: [1000.0, 1000.0, 250.0],
+                ..MpcSettings::default()
+            },
             velocity_time_constant_s: 0.3,
             joint_kp_per_s: 5.0,
             joint_ki_per_s2: 0.5,
@@ -207,7 +220,7 @@ pub struct StepSpec {
     #[serde(default)]
     pub timeout_s: Option<f64>,
     /// What failure leads to.
-    #[serde(default)]
+    #[serde(default, with = "serde_yaml::with::singleton_map")]
     pub on_failure: OnFailure,
     /// Drive to a standoff from a target or to a point.
     #[serde(default)]
@@ -396,11 +409,12 @@ impl Default for HeadingSpec {
 #[serde(deny_unknown_fields)]
 pub struct TrackSpec {
     /// The path.
+    #[serde(with = "serde_yaml::with::singleton_map")]
     pub path: PathSpec,
     /// Speed along the path, m/s.
     pub speed_mps: f64,
     /// Heading mode (default: hold 0 deg).
-    #[serde(default)]
+    #[serde(default, with = "serde_yaml::with::singleton_map")]
     pub heading: HeadingSpec,
     /// Laps of a closed path (ignored for waypoints).
     #[serde(default = "default_laps")]
@@ -534,6 +548,32 @@ pub struct LegTrackSpec {
     /// Laps.
     #[serde(default = "default_laps")]
     pub laps: f64,
+    /// Joint angles `[HEE, HFE, KFE, AEE]` whose leg end point is the circle's centre
+    /// (YAML: `start_joints_deg`). The default, `[0, -10, -25, 0]`, is where the D-H leg's
+    /// workspace holds circles of 0.04 m (x0z0), 0.12 m (x0y0) and 0.14 m (y0z0) diameter.
+    #[serde(
+        default = "default_leg_start",
+        rename = "start_joints_deg",
+        with = "deg4"
+    )]
+    pub start_joints_rad: [f64; 4],
+}
+
+fn default_leg_start() -> [f64; 4] {
+    [0.0, -10f64.to_radians(), -25f64.to_radians(), 0.0]
+}
+
+/// serde adapter for four angles in degrees.
+mod deg4 {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(value: &[f64; 4], serializer: S) -> Result<S::Ok, S::Error> {
+        value.map(f64::to_degrees).serialize(serializer)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<[f64; 4], D::Error> {
+        Ok(<[f64; 4]>::deserialize(deserializer)?.map(f64::to_radians))
+    }
 }
 
 /// One segment of a teleop script.

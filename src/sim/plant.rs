@@ -265,6 +265,11 @@ impl SimPlant {
         Some(i)
     }
 
+    /// What the joint encoders read now (no pose fix is drawn).
+    pub fn encoder_posture(&self) -> Posture {
+        self.joints.encoders()
+    }
+
     /// The index of the carried target, if any.
     pub fn carried_target(&self) -> Option<usize> {
         self.carried

@@ -1,0 +1,154 @@
+//! `quadboat run`: runs a mission in the simulator and writes its report.
+
+use anyhow::Context;
+use clap::Args;
+use quadboat::mission::report::write_report;
+use quadboat::mission::runner::{run_mission, Outcome};
+use quadboat::mission::spec::MissionSpec;
+use quadboat::telemetry::table::{Align, Table};
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Arguments of `quadboat run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The mission file (YAML).
+    pub mission: PathBuf,
+    /// Output directory (default `runs/<mission>-<UTC timestamp>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Seed, instead of the mission's.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The directory of a mission file, for relative paths in it.
+pub fn mission_dir(path: &Path) -> PathBuf {
+    path.parent()
+        .map(Path::to_path_buf)
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or_else(|| PathBuf::from("."))
+}
+
+fn timestamp() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}{m:02}{d:02}T{:02}{:02}{:02}Z",
+        rem / 3600,
+        rem / 60 % 60,
+        rem % 60
+    )
+}
+
+impl RunArgs {
+    /// Runs the mission and prints its summary.
+    pub fn execute(self) -> anyhow::Result<ExitCode> {
+        let spec = MissionSpec::load(&self.mission).context("loading the mission")?;
+        let out_dir = self.out.clone().unwrap_or_else(|| {
+            PathBuf::from("runs").join(format!("{}-{}", spec.name, timestamp()))
+        });
+        std::fs::create_dir_all(&out_dir)
+            .with_context(|| format!("creating the output directory {}", out_dir.display()))?;
+        let terminal = std::io::stderr().is_terminal();
+        let quiet = self.quiet;
+        let mut last_line = -1.0f64;
+        let output = run_mission(&spec, &mission_dir(&self.mission), self.seed, |p| {
+            if quiet {
+                return;
+            }
+            let mut err = std::io::stderr().lock();
+            if terminal {
+                let _ = write!(
+                    err,
+                    "\r{:>8.1} s  {:<20}  error {:>7.3} m   ",
+                    p.time_s, p.step, p.error_m
+                );
+            } else if p.time_s - last_line >= 30.0 {
+                last_line = p.time_s;
+                let _ = writeln!(
+                    err,
+                    "{:>8.1} s  {:<20}  error {:.3} m",
+                    p.time_s, p.step, p.error_m
+                );
+            }
+        })
+        .with_context(|| format!("starting {}", self.mission.display()))?;
+        if terminal && !quiet {
+            eprintln!();
+        }
+        let (summary, _files) = write_report(&out_dir, &output)
+            .with_context(|| format!("writing the report into {}", out_dir.display()))?;
+
+        let mut stdout = std::io::stdout().lock();
+        writeln!(
+            stdout,
+            "mission {}  seed {}  {:?} after {:.1} s{}",
+            summary.mission,
+            summary.seed,
+            summary.outcome,
+            summary.duration_s,
+            summary
+                .failure_detail
+                .as_ref()
+                .map_or(String::new(), |d| format!(": {d}"))
+        )?;
+        let mut t = Table::new(&[
+            ("step", Align::Left),
+            ("kind", Align::Left),
+            ("outcome", Align::Left),
+            ("time s", Align::Right),
+            ("retries", Align::Right),
+            ("dist MAE mm", Align::Right),
+            ("dist max mm", Align::Right),
+            ("heading MAE rad", Align::Right),
+        ]);
+        for s in &summary.steps {
+            let tr = s.metrics.tracking.as_ref();
+            let leg = s.metrics.leg_tracking_error_m.as_ref();
+            t.row([
+                s.name.clone(),
+                s.kind.clone(),
+                format!("{:?}", s.outcome).to_lowercase(),
+                format!("{:.1}", s.duration_s),
+                s.retries.to_string(),
+                tr.map(|x| x.distance_mae_m)
+                    .or(leg.map(|l| l.mean))
+                    .map_or(String::new(), |v| format!("{:.2}", v * 1000.0)),
+                tr.map(|x| x.distance_error_m.max)
+                    .or(leg.map(|l| l.max))
+                    .map_or(String::new(), |v| format!("{:.2}", v * 1000.0)),
+                tr.map_or(String::new(), |x| format!("{:.4}", x.heading_mae_rad)),
+            ]);
+        }
+        writeln!(stdout, "{t}")?;
+        writeln!(
+            stdout,
+            "MPC: {} solves, {} fallbacks, {:.1} iterations on average. Report: {}",
+            summary.metrics.mpc.solves,
+            summary.metrics.mpc.fallbacks,
+            summary.metrics.mpc.mean_iterations,
+            out_dir.display()
+        )?;
+        Ok(match summary.outcome {
+            Outcome::Success => ExitCode::SUCCESS,
+            Outcome::Failure => ExitCode::from(1),
+        })
+    }
+}
