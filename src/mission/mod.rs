@@ -4,3 +4,4 @@
 pub mod report;
 pub mod runner;
 pub mod spec;
+pub mod vision;

@@ -1,7 +1,9 @@
 //! A run's report: `summary.json` (outcome, steps, metrics), `telemetry.csv`,
 //! `events.jsonl` and the paper's plots, written into the run's output directory.
 
-use crate::mission::runner::{FailureReason, MpcRunStats, Outcome, RunOutput, StepRecord};
+use crate::mission::runner::{
+    FailureReason, MpcRunStats, Outcome, RunOutput, SettleMetrics, StepRecord,
+};
 use crate::telemetry::plot::{plot_effort, plot_errors, plot_joints, plot_top_view, PlotError};
 use crate::telemetry::stats::{tracking_stats, ErrorStats, TrackingStats};
 use crate::telemetry::writer::{write_json, RunRecorder, WriteError};
@@ -16,6 +18,8 @@ pub struct StepMetrics {
     pub tracking: Option<TrackingStats>,
     /// Leg-end tracking error, m (leg_track steps).
     pub leg_tracking_error_m: Option<ErrorStats>,
+    /// Camera-error MAE and settling times (settle steps that finished).
+    pub settle: Option<SettleMetrics>,
 }
 
 /// One step in the summary.
@@ -86,6 +90,12 @@ fn step_metrics(out: &RunOutput, step: &StepRecord) -> StepMetrics {
     StepMetrics {
         tracking,
         leg_tracking_error_m: ErrorStats::from_samples("leg error", &leg).ok(),
+        settle: out
+            .settle
+            .iter()
+            .rev()
+            .find(|(s, _)| *s == step.name)
+            .map(|(_, m)| *m),
     }
 }
 

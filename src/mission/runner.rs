@@ -18,9 +18,13 @@ use crate::control::kinematics::{ik_leg, lep_leg0, LegId};
 use crate::control::mpc::{Mpc, MpcError, MpcStatus};
 use crate::control::pid::{Pid, PidConfig, PidGains};
 use crate::control::posture::{solve_posture, FigureConstraints};
+use crate::control::reference::{HeadingMode, Polyline};
 use crate::control::reference::{LinearMove, RefPoint, Trajectory};
 use crate::control::velocity::{PoseFilter, VelocityController};
-use crate::mission::spec::{LegPlane, MissionSpec, OnFailure, StepAction, StepSpec, TeleopSpec};
+use crate::mission::spec::{
+    LegPlane, MissionSpec, OnFailure, SearchPattern, SearchSpec, StepAction, StepSpec, TeleopSpec,
+};
+use crate::mission::vision::Vision;
 use crate::model::{wrap_angle, LegJoints, Period, Pose2, Posture, SimTime, Twist2, VehicleParams};
 use crate::plant::{Commands, Plant, ThrusterCommand};
 use crate::sim::plant::{SimParams, SimPlant};
@@ -130,6 +134,8 @@ pub struct RunOutput {
     pub events: Vec<Event>,
     /// Leg-end tracking errors `(time_s, step, error_m)` of `leg_track` steps.
     pub leg_errors: Vec<(f64, String, f64)>,
+    /// Settling metrics of each settle step that finished.
+    pub settle: Vec<(String, SettleMetrics)>,
     /// The static scene, for the top view.
     pub scene: Scene,
 }
@@ -195,6 +201,50 @@ enum Running {
     Wait {
         until: SimTime,
     },
+    Settle {
+        offset: [f64; 2],
+        tolerance_m: f64,
+        tolerance_rad: f64,
+        dwell: Period,
+        inside_since: Option<SimTime>,
+        search: Option<SearchSpec>,
+        searching: Option<SimTime>,
+    },
+    Search {
+        until: SimTime,
+    },
+    Pickup {
+        target: usize,
+        phase: PickupPhase,
+        capture_radius_m: f64,
+        lowered: Posture,
+        hold: Posture,
+        tolerance_rad: f64,
+    },
+    Transport {
+        goal: Pose2,
+        arrive: SimTime,
+    },
+}
+
+/// The phases of a pickup.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PickupPhase {
+    /// Bring the target under the body centre.
+    Advance { goal: Pose2, arrive: SimTime },
+    /// Lower the body.
+    Lower { goal: Pose2 },
+    /// Lift with the target.
+    Lift { goal: Pose2 },
+}
+
+/// Settling metrics of a settle step: errors relative to the wanted offset.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SettleMetrics {
+    /// Mean absolute error `[x, y, psi]` over the step (m, m, rad).
+    pub mae: [f64; 3],
+    /// Time from the step's start after which each axis stayed within tolerance, s.
+    pub settling_time_s: [Option<f64>; 3],
 }
 
 /// The outcome of one step tick.
@@ -292,9 +342,107 @@ struct Loop<'a> {
     events: Vec<Event>,
     leg_errors: Vec<(f64, String, f64)>,
     collisions_seen: usize,
+    vision: Option<(usize, Vision)>,
+    seed: u64,
+    start_posture: Posture,
+}
+
+/// The waypoints of a search pattern around `centre`.
+fn search_path(s: &SearchSpec, centre: &Pose2) -> Vec<Vector2<f64>> {
+    let c = centre.position();
+    let mut pts = vec![c];
+    match s.pattern {
+        SearchPattern::ExpandingSquare => {
+            let dirs = [
+                Vector2::new(1.0, 0.0),
+                Vector2::new(0.0, 1.0),
+                Vector2::new(-1.0, 0.0),
+                Vector2::new(0.0, -1.0),
+            ];
+            let mut p = c;
+            let mut k = 0;
+            loop {
+                let len = s.spacing_m * (k / 2 + 1) as f64;
+                p += dirs[k % 4] * len;
+                if (p - c).abs().max() > s.extent_m {
+                    break;
+                }
+                pts.push(p);
+                k += 1;
+            }
+        }
+        SearchPattern::Lawnmower => {
+            let mut y = -s.extent_m;
+            let mut right = true;
+            while y <= s.extent_m + 1e-9 {
+                let (a, b) = if right {
+                    (-s.extent_m, s.extent_m)
+                } else {
+                    (s.extent_m, -s.extent_m)
+                };
+                pts.push(c + Vector2::new(a, y));
+                pts.push(c + Vector2::new(b, y));
+                right = !right;
+                y += s.spacing_m;
+            }
+        }
+    }
+    pts
 }
 
 impl Loop<'_> {
+    /// Makes sure the camera pipeline tracks target `index`.
+    fn ensure_vision(&mut self, index: usize) -> Result<(), String> {
+        if self.vision.as_ref().is_some_and(|(i, _)| *i == index) {
+            return Ok(());
+        }
+        let v = Vision::new(
+            &self.spec.camera,
+            &self.spec.perception,
+            &self.plant,
+            index,
+            self.seed ^ 0xC0FFEE,
+        )
+        .map_err(|e| e.to_string())?;
+        self.vision = Some((index, v));
+        Ok(())
+    }
+
+    /// The camera estimate of the tracked target, when it is tracked (not lost).
+    fn tracked(&self, now: SimTime) -> Option<crate::perception::estimator::TargetEstimate> {
+        self.vision
+            .as_ref()
+            .and_then(|(_, v)| v.estimate(now))
+            .filter(|e| !e.lost)
+    }
+
+    fn start_search(&mut self, s: &SearchSpec, now: SimTime) -> Result<SimTime, String> {
+        let pose = self.pose();
+        let pts = search_path(s, &pose);
+        let path = Polyline::new(&pts, s.speed_mps, HeadingMode::Fixed(pose.yaw_rad))
+            .map_err(|e| e.to_string())?;
+        let until = now.after(secs(path.duration_s()));
+        self.motion = Motion::Follow {
+            trajectory: std::sync::Arc::new(path),
+            t0: now,
+        };
+        Ok(until)
+    }
+
+    fn joints_reached(&self, target: &Posture, tolerance_rad: f64) -> bool {
+        let q = self.plant.sense_joints();
+        q.legs.iter().zip(&target.legs).all(|(a, b)| {
+            [
+                a.hee_rad - b.hee_rad,
+                a.hfe_rad - b.hfe_rad,
+                a.kfe_rad - b.kfe_rad,
+                a.aee_rad - b.aee_rad,
+            ]
+            .iter()
+            .all(|d| d.abs() <= tolerance_rad)
+        })
+    }
+
     fn event(&mut self, t: SimTime, kind: &str, step: Option<&str>, detail: String) {
         self.events.push(Event {
             time_s: t.as_secs_f64(),
@@ -451,6 +599,73 @@ impl Loop<'_> {
                     until: now.after(secs(w.duration_s)),
                 }
             }
+            StepAction::Settle(st) => {
+                let target = self.spec.target_index(&st.target).ok_or("unknown target")?;
+                self.ensure_vision(target)?;
+                self.joint_target = self.start_posture;
+                self.motion = Motion::Hold(pose);
+                Running::Settle {
+                    offset: st.offset_m,
+                    tolerance_m: st.tolerance_m,
+                    tolerance_rad: st.tolerance_rad,
+                    dwell: secs(st.dwell_s),
+                    inside_since: None,
+                    search: st.search_when_lost.clone(),
+                    searching: None,
+                }
+            }
+            StepAction::Search(sp) => {
+                let target = self.spec.target_index(&sp.target).ok_or("unknown target")?;
+                self.ensure_vision(target)?;
+                let until = self.start_search(sp, now)?;
+                Running::Search { until }
+            }
+            StepAction::Pickup(p) => {
+                let target = self.spec.target_index(&p.target).ok_or("unknown target")?;
+                self.ensure_vision(target)?;
+                let est = self.tracked(now).ok_or("the tag is not in view")?;
+                let goal = Vision::goal_pose(&est.error, [0.0, 0.0]);
+                let mv = LinearMove::new(pose, goal, p.advance_speed_mps, 0.2)
+                    .map_err(|e| e.to_string())?;
+                let arrive = now.after(secs(mv.duration_s()));
+                self.motion = Motion::Follow {
+                    trajectory: std::sync::Arc::new(mv),
+                    t0: now,
+                };
+                let hold = self.joint_target;
+                let lowered = solve_posture(
+                    &self.vehicle,
+                    &FigureConstraints {
+                        max_body_top_m: Some(p.lowered_body_top_m),
+                        ..FigureConstraints::default()
+                    },
+                    &hold,
+                )
+                .map_err(|e| e.to_string())?
+                .0;
+                Running::Pickup {
+                    target,
+                    phase: PickupPhase::Advance { goal, arrive },
+                    capture_radius_m: p.capture_radius_m,
+                    lowered,
+                    hold,
+                    tolerance_rad: 1f64.to_radians(),
+                }
+            }
+            StepAction::Transport(t) => {
+                let shore = self.spec.world.shore.as_ref().ok_or("no shore zone")?;
+                let c = Vector2::from(shore.centre_m);
+                let d = c - pose.position();
+                let goal = Pose2::new(c.x, c.y, d.y.atan2(d.x));
+                let mv =
+                    LinearMove::new(pose, goal, t.speed_mps, 0.3).map_err(|e| e.to_string())?;
+                let arrive = now.after(secs(mv.duration_s()));
+                self.motion = Motion::Follow {
+                    trajectory: std::sync::Arc::new(mv),
+                    t0: now,
+                };
+                Running::Transport { goal, arrive }
+            }
         })
     }
 
@@ -604,6 +819,126 @@ impl Loop<'_> {
                     Tick::Running
                 }
             }
+            Running::Settle {
+                offset,
+                tolerance_m,
+                tolerance_rad,
+                dwell,
+                inside_since,
+                search,
+                searching,
+                ..
+            } => {
+                if let Some(est) = self.tracked(now) {
+                    if searching.take().is_some() {
+                        self.event(now, "tag_reacquired", Some(name), String::new());
+                    }
+                    self.motion = Motion::Hold(Vision::goal_pose(&est.error, *offset));
+                    let e = Vision::body_error(&est.error, &pose);
+                    let within = (e.x - offset[0]).abs() <= *tolerance_m
+                        && (e.y - offset[1]).abs() <= *tolerance_m
+                        && e.z.abs() <= *tolerance_rad;
+                    if within {
+                        let since = *inside_since.get_or_insert(now);
+                        if now.0 - since.0 >= dwell.0 {
+                            return Tick::Done;
+                        }
+                    } else {
+                        *inside_since = None;
+                    }
+                    return Tick::Running;
+                }
+                *inside_since = None;
+                let lost_after = secs(self.spec.perception.estimator.lost_after_s);
+                if now.0 - started.0 < lost_after.0 {
+                    return Tick::Running;
+                }
+                match (search.clone(), *searching) {
+                    (None, _) => Tick::Failed("tag_lost: the tag is out of view".into()),
+                    (Some(sp), None) => {
+                        self.event(now, "tag_lost", Some(name), "searching".into());
+                        match self.start_search(&sp, now) {
+                            Ok(until) => {
+                                *searching = Some(until);
+                                Tick::Running
+                            }
+                            Err(e) => Tick::Failed(e),
+                        }
+                    }
+                    (Some(_), Some(until)) if now >= until => {
+                        Tick::Failed("tag_lost: the search did not find the tag".into())
+                    }
+                    _ => Tick::Running,
+                }
+            }
+            Running::Search { until, .. } => {
+                if self.tracked(now).is_some() {
+                    Tick::Done
+                } else if now >= *until {
+                    Tick::Failed("tag_not_found: the search pattern ended".into())
+                } else {
+                    Tick::Running
+                }
+            }
+            Running::Pickup {
+                target,
+                phase,
+                capture_radius_m,
+                lowered,
+                hold,
+                tolerance_rad,
+            } => match *phase {
+                PickupPhase::Advance { goal, arrive } => {
+                    let close = (pose.position() - goal.position()).norm() < 0.02;
+                    if now >= arrive && close {
+                        self.joint_target = *lowered;
+                        self.motion = Motion::Hold(goal);
+                        *phase = PickupPhase::Lower { goal };
+                    }
+                    Tick::Running
+                }
+                PickupPhase::Lower { goal } => {
+                    if !self.joints_reached(lowered, *tolerance_rad) {
+                        return Tick::Running;
+                    }
+                    let t = self.plant.world().targets()[*target].pose.position();
+                    let miss = (t - self.plant.state().pose.position()).norm();
+                    self.joint_target = *hold;
+                    if miss <= *capture_radius_m && self.plant.attach_target(*target) {
+                        self.event(
+                            now,
+                            "captured",
+                            Some(name),
+                            format!("{miss:.3} m off centre"),
+                        );
+                        *phase = PickupPhase::Lift { goal };
+                        Tick::Running
+                    } else {
+                        Tick::Failed(format!(
+                            "capture_missed: the target was {miss:.3} m from the body centre"
+                        ))
+                    }
+                }
+                PickupPhase::Lift { .. } => {
+                    if self.joints_reached(hold, *tolerance_rad) {
+                        Tick::Done
+                    } else {
+                        Tick::Running
+                    }
+                }
+            },
+            Running::Transport { goal, arrive } => {
+                let close = (pose.position() - goal.position()).norm() < 0.1;
+                if now >= *arrive && close {
+                    match self.plant.release_target() {
+                        Some(i) if self.plant.world().targets()[i].delivered => Tick::Done,
+                        Some(_) => Tick::Failed("released outside the shore zone".into()),
+                        None => Tick::Failed("nothing to release: no target carried".into()),
+                    }
+                } else {
+                    Tick::Running
+                }
+            }
         }
     }
 
@@ -687,9 +1022,15 @@ pub fn run_mission(
         events: Vec::new(),
         leg_errors: Vec::new(),
         collisions_seen: 0,
+        vision: None,
+        seed,
+        start_posture,
         plant,
         vehicle,
     };
+    let camera_period = Period::from_hz(spec.camera.rate_hz).unwrap_or(Period(66_666_667));
+    let mut next_frame = SimTime::ZERO;
+    let mut settle_metrics: Vec<(String, SettleMetrics)> = Vec::new();
     let control_period = Period::from_hz(c.control_rate_hz).unwrap_or(Period(20_000_000));
     let mpc_period = secs(c.mpc.ts_s);
     let fix_period = Period::from_hz(spec.localization.rate_hz).unwrap_or(control_period);
@@ -756,6 +1097,14 @@ pub fn run_mission(
             None
         };
         lp.filter.update(fix.as_ref(), dt);
+        let mut frame = None;
+        if now >= next_frame {
+            next_frame = next_frame.after(camera_period);
+            if let Some((_, v)) = lp.vision.as_mut() {
+                let pose = lp.filter.pose().unwrap_or(lp.plant.state().pose);
+                frame = Some(v.frame(&lp.plant, &lp.vehicle, &pose));
+            }
+        }
 
         let Some((state, started)) = running.as_mut() else {
             continue;
@@ -862,9 +1211,11 @@ pub fn run_mission(
                 .posture()
                 .legs
                 .map(|q| [q.hee_rad, q.hfe_rad, q.kfe_rad, q.aee_rad]),
-            tag_detected: false,
-            target_tracked: false,
-            target_error_body: None,
+            tag_detected: frame.is_some_and(|f| f.detected),
+            target_tracked: lp.tracked(now).is_some(),
+            target_error_body: lp
+                .tracked(now)
+                .map(|e| Vision::body_error(&e.error, &pose).into()),
         };
         if now >= next_progress {
             next_progress = next_progress.after(Period(1_000_000_000));
@@ -922,6 +1273,24 @@ pub fn run_mission(
             .is_some_and(|t| now.0 - started.0 >= SimTime::from_secs_f64(t).0);
         match tick {
             Tick::Done => {
+                if let Running::Settle {
+                    offset,
+                    tolerance_m,
+                    tolerance_rad,
+                    dwell,
+                    ..
+                } = state
+                {
+                    let m = settle_metrics_of(
+                        &lp.rows,
+                        &step.name,
+                        started,
+                        *offset,
+                        [*tolerance_m, *tolerance_m, *tolerance_rad],
+                        dwell.as_secs_f64(),
+                    );
+                    settle_metrics.push((step.name.clone(), m));
+                }
                 records[step_index].outcome = Outcome::Success;
                 records[step_index].detail = None;
                 records[step_index].duration_s += (now.0 - started.0) as f64 / 1e9;
@@ -1004,8 +1373,46 @@ pub fn run_mission(
         rows: lp.rows,
         events: lp.events,
         leg_errors: lp.leg_errors,
+        settle: settle_metrics,
         scene: scene_of(spec),
     })
+}
+
+/// Settling metrics from the rows of a settle step.
+fn settle_metrics_of(
+    rows: &[TelemetryRow],
+    step: &str,
+    started: SimTime,
+    offset: [f64; 2],
+    tolerance: [f64; 3],
+    dwell_s: f64,
+) -> SettleMetrics {
+    let t0 = started.as_secs_f64();
+    let samples: Vec<(f64, [f64; 3])> = rows
+        .iter()
+        .filter(|r| r.step == step)
+        .filter_map(|r| {
+            r.target_error_body
+                .map(|e| (r.time_s - t0, [e[0] - offset[0], e[1] - offset[1], e[2]]))
+        })
+        .collect();
+    let times: Vec<f64> = samples.iter().map(|s| s.0).collect();
+    let mut mae = [0.0; 3];
+    let mut settling = [None; 3];
+    for axis in 0..3 {
+        let e: Vec<f64> = samples.iter().map(|s| s.1[axis]).collect();
+        if !e.is_empty() {
+            mae[axis] = e.iter().map(|x| x.abs()).sum::<f64>() / e.len() as f64;
+        }
+        settling[axis] =
+            crate::telemetry::stats::settling_time_s(&times, &e, tolerance[axis], dwell_s)
+                .ok()
+                .flatten();
+    }
+    SettleMetrics {
+        mae,
+        settling_time_s: settling,
+    }
 }
 
 enum Next {

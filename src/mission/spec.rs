@@ -10,6 +10,7 @@
 use crate::config::{check_positive, check_range, ConfigError, RangeError, Validate};
 use crate::control::mpc::MpcSettings;
 use crate::control::reference::{Circle, FigureEight, HeadingMode, Polyline, Trajectory};
+use crate::mission::vision::{CameraSpec, PerceptionSpec};
 use crate::model::{Posture, VehicleParams};
 use crate::sim::environment::EnvironmentParams;
 use crate::sim::sensors::PoseFixParams;
@@ -17,6 +18,7 @@ use crate::sim::world::{Boundary, Obstacle, TargetParams, WorldParams, Zone};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use std::str::FromStr;
 
 /// A whole mission.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -42,6 +44,12 @@ pub struct MissionSpec {
     /// Controller rates and settings.
     #[serde(default)]
     pub control: ControlSpec,
+    /// The camera.
+    #[serde(default)]
+    pub camera: CameraSpec,
+    /// How camera frames are made and filtered.
+    #[serde(default)]
+    pub perception: PerceptionSpec,
     /// The start pose and posture.
     #[serde(default)]
     pub start: StartSpec,
@@ -240,6 +248,18 @@ pub struct StepSpec {
     /// Hold position.
     #[serde(default)]
     pub wait: Option<WaitSpec>,
+    /// Visual servoing until the camera errors stay within tolerance.
+    #[serde(default)]
+    pub settle: Option<SettleSpec>,
+    /// A search pattern until the tag is in view.
+    #[serde(default)]
+    pub search: Option<SearchSpec>,
+    /// Lower the body over the target, capture it and lift it.
+    #[serde(default)]
+    pub pickup: Option<PickupSpec>,
+    /// Carry the target to the shore zone and release it.
+    #[serde(default)]
+    pub transport: Option<TransportSpec>,
 }
 
 /// The action of a step, once checked.
@@ -257,6 +277,14 @@ pub enum StepAction<'a> {
     Teleop(&'a TeleopSpec),
     /// See [`WaitSpec`].
     Wait(&'a WaitSpec),
+    /// See [`SettleSpec`].
+    Settle(&'a SettleSpec),
+    /// See [`SearchSpec`].
+    Search(&'a SearchSpec),
+    /// See [`PickupSpec`].
+    Pickup(&'a PickupSpec),
+    /// See [`TransportSpec`].
+    Transport(&'a TransportSpec),
 }
 
 /// The action keys a step may hold.
@@ -279,6 +307,10 @@ impl StepSpec {
             self.leg_track.as_ref().map(StepAction::LegTrack),
             self.teleop.as_ref().map(StepAction::Teleop),
             self.wait.as_ref().map(StepAction::Wait),
+            self.settle.as_ref().map(StepAction::Settle),
+            self.search.as_ref().map(StepAction::Search),
+            self.pickup.as_ref().map(StepAction::Pickup),
+            self.transport.as_ref().map(StepAction::Transport),
         ];
         let mut set = all.into_iter().flatten();
         let first = set.next()?;
@@ -294,6 +326,10 @@ impl StepSpec {
             Some(StepAction::LegTrack(_)) => "leg_track",
             Some(StepAction::Teleop(_)) => "teleop",
             Some(StepAction::Wait(_)) => "wait",
+            Some(StepAction::Settle(_)) => "settle",
+            Some(StepAction::Search(_)) => "search",
+            Some(StepAction::Pickup(_)) => "pickup",
+            Some(StepAction::Transport(_)) => "transport",
             None => "none",
         }
     }
@@ -609,6 +645,125 @@ pub struct WaitSpec {
     pub duration_s: f64,
 }
 
+/// Visual servoing on the camera errors.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SettleSpec {
+    /// The target whose tag to servo on.
+    pub target: String,
+    /// Where the tag should sit in the body frame `[x, y]`, m (default: under the camera,
+    /// `[l_cb, 0]`, the paper's "overlap the target with the camera's origin").
+    #[serde(default = "default_settle_offset")]
+    pub offset_m: [f64; 2],
+    /// Position tolerance on each axis, m.
+    #[serde(default = "default_settle_tolerance")]
+    pub tolerance_m: f64,
+    /// Heading tolerance, radians (YAML: `tolerance_deg`).
+    #[serde(
+        default = "default_settle_tolerance_rad",
+        rename = "tolerance_deg",
+        with = "crate::config::deg"
+    )]
+    pub tolerance_rad: f64,
+    /// How long the errors must stay within tolerance, s (the paper waits at least 16 s).
+    #[serde(default = "default_dwell")]
+    pub dwell_s: f64,
+    /// Search (expanding square) when the tag is lost; fail with `tag_lost` when absent.
+    #[serde(default)]
+    pub search_when_lost: Option<SearchSpec>,
+}
+
+fn default_settle_offset() -> [f64; 2] {
+    [crate::perception::error::L_CB_M, 0.0]
+}
+fn default_settle_tolerance() -> f64 {
+    0.02
+}
+fn default_settle_tolerance_rad() -> f64 {
+    3f64.to_radians()
+}
+fn default_dwell() -> f64 {
+    16.0
+}
+
+/// A search pattern around where the step starts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SearchSpec {
+    /// The target whose tag to look for.
+    pub target: String,
+    /// `expanding_square` or `lawnmower`.
+    #[serde(default)]
+    pub pattern: SearchPattern,
+    /// Spacing of the pattern's legs, m (about the camera's footprint).
+    #[serde(default = "default_search_spacing")]
+    pub spacing_m: f64,
+    /// Half-size of the area searched, m.
+    #[serde(default = "default_search_extent")]
+    pub extent_m: f64,
+    /// Speed, m/s.
+    #[serde(default = "default_search_speed")]
+    pub speed_mps: f64,
+}
+
+fn default_search_spacing() -> f64 {
+    0.3
+}
+fn default_search_extent() -> f64 {
+    1.5
+}
+fn default_search_speed() -> f64 {
+    0.1
+}
+
+/// A search pattern's shape.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SearchPattern {
+    /// Outward square spiral.
+    #[default]
+    ExpandingSquare,
+    /// Parallel sweeps.
+    Lawnmower,
+}
+
+/// Lower the body over the target, capture and lift.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PickupSpec {
+    /// The target.
+    pub target: String,
+    /// The target is captured when its centre is this close to the body centre while the body
+    /// is low, m.
+    #[serde(default = "default_capture_radius")]
+    pub capture_radius_m: f64,
+    /// Body top height while capturing, m above the water.
+    #[serde(default = "default_lowered_top")]
+    pub lowered_body_top_m: f64,
+    /// Speed of the final advance that brings the target under the body, m/s.
+    #[serde(default = "default_advance_speed")]
+    pub advance_speed_mps: f64,
+}
+
+fn default_capture_radius() -> f64 {
+    0.10
+}
+fn default_lowered_top() -> f64 {
+    0.30
+}
+fn default_advance_speed() -> f64 {
+    0.05
+}
+
+/// Carry the target to the shore zone.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransportSpec {
+    /// Speed, m/s.
+    #[serde(default = "default_approach_speed")]
+    pub speed_mps: f64,
+}
+
 impl Validate for MissionSpec {
     fn validate(&self) -> Result<(), RangeError> {
         if self.name.trim().is_empty() {
@@ -867,7 +1022,70 @@ impl MissionSpec {
                 Ok(())
             }
             StepAction::Wait(w) => check_range("wait.duration_s", w.duration_s, 0.0, 86_400.0),
+            StepAction::Settle(st) => {
+                self.check_tagged_target("settle.target", &st.target)?;
+                check_range("settle.tolerance_m", st.tolerance_m, 0.001, 1.0)?;
+                check_range(
+                    "settle.tolerance_deg",
+                    st.tolerance_rad.to_degrees(),
+                    0.01,
+                    90.0,
+                )?;
+                check_range("settle.dwell_s", st.dwell_s, 0.0, 3600.0)?;
+                if let Some(search) = &st.search_when_lost {
+                    self.check_search(search, "settle.search_when_lost")?;
+                }
+                Ok(())
+            }
+            StepAction::Search(search) => self.check_search(search, "search"),
+            StepAction::Pickup(p) => {
+                self.check_tagged_target("pickup.target", &p.target)?;
+                check_range("pickup.capture_radius_m", p.capture_radius_m, 0.01, 1.0)?;
+                check_range("pickup.lowered_body_top_m", p.lowered_body_top_m, 0.0, 1.0)?;
+                check_range("pickup.advance_speed_mps", p.advance_speed_mps, 0.001, 1.0)
+            }
+            StepAction::Transport(t) => {
+                if self.world.shore.is_none() {
+                    return Err(RangeError::new(
+                        "transport",
+                        "no shore",
+                        "a `world.shore` zone to carry the target to",
+                    ));
+                }
+                check_range("transport.speed_mps", t.speed_mps, 0.001, 2.0)
+            }
         }
+    }
+
+    fn check_tagged_target(&self, field: &str, name: &str) -> Result<(), RangeError> {
+        let names: Vec<&str> = self.world.targets.iter().map(|x| x.name.as_str()).collect();
+        match self.world.targets.iter().find(|t| t.name == name) {
+            None => Err(RangeError::new(
+                field,
+                name,
+                format!("a target of world.targets: one of {names:?}"),
+            )),
+            Some(t) if t.tags.is_empty() => Err(RangeError::new(
+                field,
+                name,
+                "a target with at least one tag in its `tags`",
+            )),
+            Some(t) => crate::perception::apriltag::TagFamily::from_str(&t.tags[0].family)
+                .map(|_| ())
+                .map_err(|e| RangeError::new(field, name, e.to_string())),
+        }
+    }
+
+    fn check_search(&self, s: &SearchSpec, field: &str) -> Result<(), RangeError> {
+        self.check_tagged_target(&format!("{field}.target"), &s.target)?;
+        check_range(&format!("{field}.spacing_m"), s.spacing_m, 0.05, 10.0)?;
+        check_range(&format!("{field}.extent_m"), s.extent_m, 0.1, 100.0)?;
+        check_range(&format!("{field}.speed_mps"), s.speed_mps, 0.001, 2.0)
+    }
+
+    /// The index of the target named `name`.
+    pub fn target_index(&self, name: &str) -> Option<usize> {
+        self.world.targets.iter().position(|t| t.name == name)
     }
 
     /// Loads and validates a mission file.

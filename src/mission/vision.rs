@@ -1,0 +1,442 @@
+//! The camera in the loop: each frame, where the tags are seen from the (wave-shaken) camera,
+//! turned into a detection, a tag pose, the body-frame error and a filtered target estimate.
+//!
+//! Two perception modes (`perception.mode`):
+//! - `rendered`: the synthetic camera draws the frame (tags from their code bits on water,
+//!   noise, exposure, glare) and the real AprilTag detector and pose estimator run on it;
+//! - `model`: the tag corners are projected through the camera model, perturbed by Gaussian
+//!   pixel noise and kept with a detection probability, then go through the same pose
+//!   estimator. Defaults: 0.15 px corner noise (the renderer round trip gives errors up to
+//!   0.18 px at 0.5-3 m), detection probability 0.98. It is much faster, for campaigns.
+//!
+//! Both see only what lies in the image (a tag wholly inside it, facing the camera).
+
+use crate::config::{check_positive, check_range, RangeError, Validate};
+use crate::control::kinematics::posture_figures;
+use crate::model::{Pose2, SimTime, VehicleParams};
+use crate::perception::apriltag::{
+    Detector, DetectorBuilder, DetectorSettings, TagDetection, TagFamily,
+};
+use crate::perception::camera::CameraModel;
+use crate::perception::error::{target_error, CameraMount, TargetError};
+use crate::perception::estimator::{EstimatorSettings, TargetEstimate, TargetEstimator};
+use crate::perception::pose::{
+    choose_pose, estimate_tag_pose, homography_from_corners, tag_corners_tag, AmbiguitySettings,
+};
+use crate::perception::render::{Glare, RenderSettings, Renderer, TagInstance};
+use crate::plant::Plant;
+use crate::sim::plant::SimPlant;
+use crate::sim::world::TagParams;
+use nalgebra::{
+    Isometry3, Matrix3, Point2, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3,
+};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+use std::str::FromStr;
+use std::time::Duration;
+
+/// The camera: intrinsics, mount, rate and image effects.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraSpec {
+    /// Frame rate, Hz.
+    pub rate_hz: f64,
+    /// Image width, px.
+    pub width_px: u32,
+    /// Image height, px.
+    pub height_px: u32,
+    /// Focal length, px.
+    pub focal_px: f64,
+    /// Mount: distance ahead of the body centre, m (the paper's `l_cb` = 0.42 m).
+    pub forward_m: f64,
+    /// Mount: height above the body origin, m.
+    pub height_m: f64,
+    /// Sensor noise, grey levels (rendered mode).
+    pub noise_sigma: f64,
+    /// Exposure factor (rendered mode).
+    pub exposure: f64,
+    /// Specular sun glare `{center_px, radius_px, peak}` (rendered mode).
+    pub glare: Option<Glare>,
+}
+
+impl Default for CameraSpec {
+    fn default() -> Self {
+        Self {
+            rate_hz: 15.0,
+            width_px: 640,
+            height_px: 480,
+            focal_px: 500.0,
+            forward_m: crate::perception::error::L_CB_M,
+            height_m: 0.0,
+            noise_sigma: 2.0,
+            exposure: 1.0,
+            glare: None,
+        }
+    }
+}
+
+/// How frames are made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PerceptionMode {
+    /// Rendered frames through the real detector.
+    Rendered,
+    /// Projected corners with a noise and detection model.
+    #[default]
+    Model,
+}
+
+/// Perception settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PerceptionSpec {
+    /// `rendered` or `model`.
+    pub mode: PerceptionMode,
+    /// Detector decimation (rendered mode).
+    pub decimate: f32,
+    /// Corner noise, px (model mode).
+    pub model_corner_noise_px: f64,
+    /// Probability that a visible tag is detected (model mode).
+    pub model_detection_probability: f64,
+    /// The target estimator.
+    pub estimator: EstimatorSettings,
+}
+
+impl Default for PerceptionSpec {
+    fn default() -> Self {
+        Self {
+            mode: PerceptionMode::Model,
+            decimate: 2.0,
+            model_corner_noise_px: 0.15,
+            model_detection_probability: 0.98,
+            estimator: EstimatorSettings::default(),
+        }
+    }
+}
+
+impl Validate for CameraSpec {
+    fn validate(&self) -> Result<(), RangeError> {
+        check_range("rate_hz", self.rate_hz, 0.5, 120.0)?;
+        check_range("width_px", f64::from(self.width_px), 64.0, 4096.0)?;
+        check_range("height_px", f64::from(self.height_px), 64.0, 4096.0)?;
+        check_range("focal_px", self.focal_px, 50.0, 10_000.0)?;
+        check_range("forward_m", self.forward_m, -2.0, 2.0)?;
+        check_range("height_m", self.height_m, -1.0, 2.0)?;
+        check_range("noise_sigma", self.noise_sigma, 0.0, 100.0)?;
+        check_positive("exposure", self.exposure)
+    }
+}
+
+impl Validate for PerceptionSpec {
+    fn validate(&self) -> Result<(), RangeError> {
+        check_range("decimate", f64::from(self.decimate), 1.0, 8.0)?;
+        check_range(
+            "model_corner_noise_px",
+            self.model_corner_noise_px,
+            0.0,
+            20.0,
+        )?;
+        check_range(
+            "model_detection_probability",
+            self.model_detection_probability,
+            0.0,
+            1.0,
+        )
+    }
+}
+
+/// An error setting up the camera pipeline.
+#[derive(Debug, thiserror::Error)]
+pub enum VisionError {
+    /// The detector or a family could not be built.
+    #[error("detector: {0}")]
+    Detector(#[from] crate::perception::apriltag::AprilTagError),
+    /// The renderer could not be built.
+    #[error("renderer: {0}")]
+    Render(#[from] crate::perception::render::RenderError),
+    /// The estimator could not be built.
+    #[error("estimator: {0}")]
+    Estimator(#[from] crate::perception::estimator::EstimatorError),
+    /// The tracked target has no tag.
+    #[error("target `{0}` has no tag to track")]
+    NoTag(String),
+}
+
+/// What one frame gave.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameResult {
+    /// The tracked tag was detected.
+    pub detected: bool,
+    /// Its body-frame error, when detected and its pose resolved.
+    pub error: Option<TargetError>,
+}
+
+/// The camera pipeline for one tracked tag.
+pub struct Vision {
+    mode: PerceptionMode,
+    spec: PerceptionSpec,
+    camera: CameraModel,
+    mount: CameraMount,
+    renderer: Option<Renderer>,
+    detector: Detector,
+    estimator: TargetEstimator,
+    rng: ChaCha8Rng,
+    target_index: usize,
+    tag: TagParams,
+    family: TagFamily,
+    previous: Option<Isometry3<f64>>,
+    frames: u64,
+    detections: u64,
+}
+
+/// `T_target_tag` of a tag lying face up on its target: the AprilTag frame has `z` into the
+/// tag (down into the water) and `-y` along the tag's printed "up" (the target's heading
+/// turned by the tag's yaw).
+#[allow(non_snake_case)]
+fn T_target_tag(tag: &TagParams) -> Isometry3<f64> {
+    let (s, c) = tag.yaw_rad.sin_cos();
+    let y = Vector3::new(-c, -s, 0.0);
+    let z = Vector3::new(0.0, 0.0, -1.0);
+    let x = y.cross(&z);
+    let r = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
+    Isometry3::from_parts(
+        Translation3::from(Vector3::from(tag.offset_m)),
+        UnitQuaternion::from_rotation_matrix(&r),
+    )
+}
+
+impl Vision {
+    /// The pipeline for the first tag of target `target_index`.
+    ///
+    /// # Errors
+    /// [`VisionError`] when the detector, renderer or estimator cannot be built, or the
+    /// target has no tag.
+    pub fn new(
+        camera: &CameraSpec,
+        perception: &PerceptionSpec,
+        plant: &SimPlant,
+        target_index: usize,
+        seed: u64,
+    ) -> Result<Self, VisionError> {
+        let target = &plant.world().params().targets[target_index];
+        let tag = target
+            .tags
+            .first()
+            .cloned()
+            .ok_or_else(|| VisionError::NoTag(target.name.clone()))?;
+        let family = TagFamily::from_str(&tag.family)?;
+        let model = CameraModel::pinhole(
+            camera.width_px,
+            camera.height_px,
+            camera.focal_px,
+            camera.focal_px,
+            f64::from(camera.width_px) / 2.0 - 0.5,
+            f64::from(camera.height_px) / 2.0 - 0.5,
+        );
+        let renderer = match perception.mode {
+            PerceptionMode::Rendered => Some(Renderer::new(
+                model.clone(),
+                RenderSettings {
+                    noise_sigma: camera.noise_sigma,
+                    exposure: camera.exposure,
+                    glare: camera.glare.clone(),
+                    seed,
+                    ..RenderSettings::default()
+                },
+            )?),
+            PerceptionMode::Model => None,
+        };
+        let detector = DetectorBuilder::new()
+            .family(family, 1)
+            .settings(DetectorSettings {
+                quad_decimate: perception.decimate,
+                nthreads: 1,
+                ..DetectorSettings::default()
+            })
+            .build()?;
+        Ok(Self {
+            mode: perception.mode,
+            spec: perception.clone(),
+            camera: model,
+            mount: CameraMount::looking_down(camera.forward_m, camera.height_m),
+            renderer,
+            detector,
+            estimator: TargetEstimator::new(perception.estimator.clone())?,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            target_index,
+            tag,
+            family,
+            previous: None,
+            frames: 0,
+            detections: 0,
+        })
+    }
+
+    /// Frames processed and tag detections so far.
+    pub fn counts(&self) -> (u64, u64) {
+        (self.frames, self.detections)
+    }
+
+    /// `T_cam_tag` of the tracked tag now, from the simulator's truth.
+    #[allow(non_snake_case)]
+    fn true_T_cam_tag(&self, plant: &SimPlant, vehicle: &VehicleParams) -> Isometry3<f64> {
+        let fig = posture_figures(vehicle, plant.posture());
+        let base_height = fig.body_top_m - vehicle.body.top_above_base_m;
+        let mut T_world_body = plant.body_pose_3d();
+        T_world_body.translation.vector.z += base_height;
+        let T_world_cam = T_world_body * self.mount.T_body_cam;
+        let target = plant.world().targets()[self.target_index].pose;
+        let t = plant.time().as_secs_f64();
+        let z = plant
+            .environment()
+            .wave_elevation(t, &Vector2::new(target.x_m, target.y_m));
+        let T_world_target = Isometry3::from_parts(
+            Translation3::new(target.x_m, target.y_m, z),
+            UnitQuaternion::from_euler_angles(0.0, 0.0, target.yaw_rad),
+        );
+        T_world_cam.inverse() * T_world_target * T_target_tag(&self.tag)
+    }
+
+    /// Detections in one frame, in the AprilTag convention.
+    #[allow(non_snake_case)]
+    fn detect(&mut self, T_cam_tag: &Isometry3<f64>) -> Option<TagDetection> {
+        match self.mode {
+            PerceptionMode::Rendered => {
+                let renderer = self.renderer.as_mut()?;
+                let frame = renderer
+                    .render(&[TagInstance {
+                        family: self.family,
+                        id: self.tag.id,
+                        size_m: self.tag.size_m,
+                        T_cam_tag: *T_cam_tag,
+                        occluder: None,
+                    }])
+                    .ok()?;
+                self.detector
+                    .detect(&frame.image)
+                    .into_iter()
+                    .find(|d| d.id == self.tag.id)
+            }
+            PerceptionMode::Model => {
+                let corners_tag = tag_corners_tag(self.tag.size_m);
+                let (w, h) = (f64::from(self.camera.width), f64::from(self.camera.height));
+                let noise = Normal::new(0.0, self.spec.model_corner_noise_px.max(1e-12)).ok()?;
+                let mut corners = [Point2::origin(); 4];
+                for (c, p_tag) in corners.iter_mut().zip(&corners_tag) {
+                    let p_cam = T_cam_tag * nalgebra::Point3::from(*p_tag);
+                    let px = self.camera.project(&p_cam.coords)?;
+                    // AprilTag's pixel convention: OpenCV's plus half a pixel.
+                    let x = px.x + 0.5 + noise.sample(&mut self.rng);
+                    let y = px.y + 0.5 + noise.sample(&mut self.rng);
+                    if !(2.0..w - 2.0).contains(&x) || !(2.0..h - 2.0).contains(&y) {
+                        return None;
+                    }
+                    *c = Point2::new(x, y);
+                }
+                // Facing the camera: the corners run counter-clockwise in the image.
+                let a = corners[1] - corners[0];
+                let b = corners[2] - corners[1];
+                if a.x * b.y - a.y * b.x >= 0.0 {
+                    return None;
+                }
+                if self.rng.gen::<f64>() >= self.spec.model_detection_probability {
+                    return None;
+                }
+                let homography = homography_from_corners(&corners)?;
+                let center = corners.iter().fold(Vector2::zeros(), |s, p| s + p.coords) / 4.0;
+                Some(TagDetection {
+                    family: self.family,
+                    id: self.tag.id,
+                    hamming: 0,
+                    decision_margin: 100.0,
+                    center_px: Point2::from(center),
+                    corners_px: corners,
+                    homography,
+                })
+            }
+        }
+    }
+
+    /// Processes one camera frame at the plant's current time. The measured body-frame error
+    /// is placed in the inertial frame with the vehicle's estimated pose `pose` and filtered
+    /// there: a floating target barely moves in the water, while in the body frame it moves
+    /// with every manoeuvre of the vehicle, which a constant-velocity filter would lag.
+    pub fn frame(
+        &mut self,
+        plant: &SimPlant,
+        vehicle: &VehicleParams,
+        pose: &Pose2,
+    ) -> FrameResult {
+        self.frames += 1;
+        let truth = self.true_T_cam_tag(plant, vehicle);
+        let Some(det) = self.detect(&truth) else {
+            return FrameResult {
+                detected: false,
+                error: None,
+            };
+        };
+        self.detections += 1;
+        let error = estimate_tag_pose(&det, &self.camera, self.tag.size_m)
+            .ok()
+            .map(|c| {
+                choose_pose(
+                    &c,
+                    self.previous.as_ref(),
+                    &self.mount.T_body_cam,
+                    &AmbiguitySettings::default(),
+                )
+            })
+            .and_then(|choice| {
+                self.previous = Some(choice.pose.T_cam_tag);
+                target_error(&self.mount, &choice.pose.T_cam_tag).ok()
+            });
+        if let Some(e) = &error {
+            let (s, c) = pose.yaw_rad.sin_cos();
+            let world = TargetError {
+                x_e_m: pose.x_m + c * e.x_e_m - s * e.y_e_m,
+                y_e_m: pose.y_m + s * e.x_e_m + c * e.y_e_m,
+                z_m: e.z_m,
+                psi_e_rad: crate::model::wrap_angle(pose.yaw_rad + e.psi_e_rad),
+            };
+            let _ = self
+                .estimator
+                .update(Duration::from_nanos(plant.time().0), &world);
+        }
+        FrameResult {
+            detected: true,
+            error,
+        }
+    }
+
+    /// The filtered estimate of the target's inertial pose `[x, y, psi]` at `now` (in the
+    /// estimate's `error` field), if the filter has started.
+    pub fn estimate(&self, now: SimTime) -> Option<TargetEstimate> {
+        self.estimator.estimate(Duration::from_nanos(now.0))
+    }
+
+    /// The vehicle pose that puts the target (inertial pose `[x, y, psi]`) at `offset_body`
+    /// (m) in the body frame, with the tag's heading along body X.
+    pub fn goal_pose(target: &Vector3<f64>, offset_body: [f64; 2]) -> Pose2 {
+        let (s, c) = target.z.sin_cos();
+        Pose2::new(
+            target.x - c * offset_body[0] + s * offset_body[1],
+            target.y - s * offset_body[0] - c * offset_body[1],
+            target.z,
+        )
+    }
+
+    /// The body-frame error `[x_e, y_e, psi_e]` of a target (inertial `[x, y, psi]`) seen
+    /// from `pose`.
+    pub fn body_error(target: &Vector3<f64>, pose: &Pose2) -> Vector3<f64> {
+        let (s, c) = pose.yaw_rad.sin_cos();
+        let dx = target.x - pose.x_m;
+        let dy = target.y - pose.y_m;
+        Vector3::new(
+            c * dx + s * dy,
+            -s * dx + c * dy,
+            crate::model::wrap_angle(target.z - pose.yaw_rad),
+        )
+    }
+}
