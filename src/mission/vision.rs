@@ -241,7 +241,7 @@ impl Vision {
                 RenderSettings {
                     noise_sigma: camera.noise_sigma,
                     exposure: camera.exposure,
-                    glare: camera.glare.clone(),
+                    glare: camera.glare,
                     seed,
                     ..RenderSettings::default()
                 },
