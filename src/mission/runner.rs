@@ -347,6 +347,29 @@ struct Loop<'a> {
     start_posture: Posture,
 }
 
+/// A trajectory carried along by a constant drift (a search pattern around a drifting datum).
+struct Drifting<T> {
+    inner: T,
+    drift: Vector2<f64>,
+}
+
+impl<T: Trajectory> Trajectory for Drifting<T> {
+    fn sample(&self, t_s: f64) -> RefPoint {
+        let mut r = self.inner.sample(t_s);
+        r.pose.x_m += self.drift.x * t_s;
+        r.pose.y_m += self.drift.y * t_s;
+        // The drift adds to the feed-forward velocity, seen in the desired body frame.
+        let (s, c) = r.pose.yaw_rad.sin_cos();
+        r.twist.u_mps += c * self.drift.x + s * self.drift.y;
+        r.twist.v_mps += -s * self.drift.x + c * self.drift.y;
+        r
+    }
+
+    fn duration_s(&self) -> f64 {
+        self.inner.duration_s()
+    }
+}
+
 /// The waypoints of a search pattern around `centre`.
 fn search_path(s: &SearchSpec, centre: &Pose2) -> Vec<Vector2<f64>> {
     let c = centre.position();
@@ -423,7 +446,10 @@ impl Loop<'_> {
             .map_err(|e| e.to_string())?;
         let until = now.after(secs(path.duration_s()));
         self.motion = Motion::Follow {
-            trajectory: std::sync::Arc::new(path),
+            trajectory: std::sync::Arc::new(Drifting {
+                inner: path,
+                drift: Vector2::from(s.drift_mps),
+            }),
             t0: now,
         };
         Ok(until)
@@ -1239,8 +1265,12 @@ pub fn run_mission(
                 Contact::Target(i) => format!("target {i}"),
             };
             let detail = format!("{:?} hit {what}", c.collision.part);
-            lp.event(now, "collision", Some(&step.name), detail.clone());
-            if spec.limits.abort_on_collision && failure.is_none() {
+            // Bumping a floating target pushes it aside; it is recorded, not fatal. Walls and
+            // obstacles end the mission when `limits.abort_on_collision` is set.
+            let bump = matches!(c.collision.contact, Contact::Target(_));
+            let kind = if bump { "target_bumped" } else { "collision" };
+            lp.event(now, kind, Some(&step.name), detail.clone());
+            if !bump && spec.limits.abort_on_collision && failure.is_none() {
                 failure = Some((FailureReason::Collision, detail));
             }
         }

@@ -704,6 +704,10 @@ pub struct SearchSpec {
     /// Speed, m/s.
     #[serde(default = "default_search_speed")]
     pub speed_mps: f64,
+    /// Expected drift of the target `[vx, vy]`, m/s (inertial): the pattern drifts with it,
+    /// as a search around a drifting datum does.
+    #[serde(default)]
+    pub drift_mps: [f64; 2],
 }
 
 fn default_search_spacing() -> f64 {
@@ -1080,7 +1084,9 @@ impl MissionSpec {
         self.check_tagged_target(&format!("{field}.target"), &s.target)?;
         check_range(&format!("{field}.spacing_m"), s.spacing_m, 0.05, 10.0)?;
         check_range(&format!("{field}.extent_m"), s.extent_m, 0.1, 100.0)?;
-        check_range(&format!("{field}.speed_mps"), s.speed_mps, 0.001, 2.0)
+        check_range(&format!("{field}.speed_mps"), s.speed_mps, 0.001, 2.0)?;
+        check_range(&format!("{field}.drift_mps[0]"), s.drift_mps[0], -1.0, 1.0)?;
+        check_range(&format!("{field}.drift_mps[1]"), s.drift_mps[1], -1.0, 1.0)
     }
 
     /// The index of the target named `name`.
