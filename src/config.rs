@@ -141,6 +141,21 @@ pub enum ConfigError {
         /// The field, value and expected range.
         error: Box<RangeError>,
     },
+    /// A file named by a field of this one (for example a mission's `vehicle_file`) could
+    /// not be loaded; the location is that of the field.
+    #[error("{}:{}: `{field}`: {error}", file.display(), location(*line, *column))]
+    Referenced {
+        /// The file holding the field.
+        file: PathBuf,
+        /// 1-based line of the field, when it could be found.
+        line: Option<usize>,
+        /// 1-based column of the field, when it could be found.
+        column: Option<usize>,
+        /// The field naming the other file.
+        field: String,
+        /// The error loading the other file (which names that file).
+        error: Box<ConfigError>,
+    },
 }
 
 fn location(line: Option<usize>, column: Option<usize>) -> String {

@@ -64,8 +64,6 @@ impl RunArgs {
         let out_dir = self.out.clone().unwrap_or_else(|| {
             PathBuf::from("runs").join(format!("{}-{}", spec.name, timestamp()))
         });
-        std::fs::create_dir_all(&out_dir)
-            .with_context(|| format!("creating the output directory {}", out_dir.display()))?;
         let terminal = std::io::stderr().is_terminal();
         let quiet = self.quiet;
         let mut last_line = -1.0f64;
@@ -93,6 +91,9 @@ impl RunArgs {
         if terminal && !quiet {
             eprintln!();
         }
+        // Created only after the mission has run: input it cannot start with leaves nothing.
+        std::fs::create_dir_all(&out_dir)
+            .with_context(|| format!("creating the output directory {}", out_dir.display()))?;
         let (summary, _files) = write_report(&out_dir, &output)
             .with_context(|| format!("writing the report into {}", out_dir.display()))?;
 

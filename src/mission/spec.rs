@@ -285,6 +285,23 @@ impl StepSpec {
         set.next().is_none().then_some(first)
     }
 
+    /// The action keys the step holds, in the order of [`ACTION_KEYS`].
+    pub fn action_keys(&self) -> Vec<&'static str> {
+        let present = [
+            self.approach.is_some(),
+            self.track.is_some(),
+            self.posture.is_some(),
+            self.leg_track.is_some(),
+            self.teleop.is_some(),
+            self.wait.is_some(),
+        ];
+        ACTION_KEYS
+            .into_iter()
+            .zip(present)
+            .filter_map(|(k, p)| p.then_some(k))
+            .collect()
+    }
+
     /// The kind name of the step's action.
     pub fn kind(&self) -> &'static str {
         match self.action() {
@@ -701,11 +718,17 @@ impl Validate for MissionSpec {
                 }
             }
             let Some(action) = step.action() else {
-                return Err(at(RangeError::new(
-                    "name",
-                    &step.name,
+                let keys = step.action_keys();
+                let found = if keys.is_empty() {
+                    "no action key".to_string()
+                } else {
+                    keys.join(" and ")
+                };
+                return Err(RangeError::new(
+                    format!("steps[{i}]"),
+                    found,
                     format!("exactly one action key among {ACTION_KEYS:?}"),
-                )));
+                ));
             };
             self.validate_action(action).map_err(at)?;
         }
@@ -750,10 +773,14 @@ impl MissionSpec {
                         }
                     }
                     (None, Some(_)) => {}
-                    _ => {
+                    (target, _) => {
                         return Err(RangeError::new(
                             "approach",
-                            "target and point_m",
+                            if target.is_some() {
+                                "both target and point_m"
+                            } else {
+                                "neither target nor point_m"
+                            },
                             "exactly one of `target` or `point_m`",
                         ))
                     }
@@ -811,7 +838,11 @@ impl MissionSpec {
                 if p.mode.is_some() == p.constraints.is_some() {
                     return Err(RangeError::new(
                         "posture",
-                        "mode and constraints",
+                        if p.mode.is_some() {
+                            "both mode and constraints"
+                        } else {
+                            "neither mode nor constraints"
+                        },
                         "exactly one of `mode` or `constraints`",
                     ));
                 }
@@ -870,12 +901,32 @@ impl MissionSpec {
         }
     }
 
-    /// Loads and validates a mission file.
+    /// Loads and validates a mission file, and the vehicle file it names (relative to the
+    /// mission file).
     ///
     /// # Errors
-    /// [`ConfigError`] with the file, line and column.
+    /// [`ConfigError`] with the file, line and column; for a bad vehicle file,
+    /// [`ConfigError::Referenced`] at the `vehicle_file` line, holding the vehicle file's error.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        crate::config::load_yaml(path)
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        let spec: Self = crate::config::parse_yaml(&text, path)?;
+        if let (None, Some(file)) = (&spec.vehicle, &spec.vehicle_file) {
+            let dir = path.parent().unwrap_or(Path::new(""));
+            VehicleParams::load(&dir.join(file)).map_err(|error| {
+                let found = crate::config::locate_field(&text, "vehicle_file");
+                ConfigError::Referenced {
+                    file: path.to_path_buf(),
+                    line: found.map(|(l, _)| l),
+                    column: found.map(|(_, c)| c),
+                    field: "vehicle_file".to_string(),
+                    error: Box::new(error),
+                }
+            })?;
+        }
+        Ok(spec)
     }
 
     /// The vehicle: inline, from `vehicle_file` (relative to `mission_dir`), or the paper's.
