@@ -4,6 +4,7 @@ mod allocation;
 mod cli;
 mod kinematics;
 mod mission;
+mod missions_corpus;
 mod mpc;
 mod perception;
 mod sim;

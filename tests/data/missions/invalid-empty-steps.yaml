@@ -1,0 +1,4 @@
+# expect: steps @ 4
+name: empty-steps
+seed: 3
+steps: []

@@ -1,0 +1,6 @@
+# expect: teleop.script @ 6
+name: teleop-empty-script
+steps:
+  - name: drive
+    teleop:
+      script: []
