@@ -112,3 +112,129 @@ fn same_seed_gives_the_same_report_bytes() {
     let b = std::fs::read(dirs[1].path().join("telemetry.csv")).unwrap();
     assert!(a != b);
 }
+
+#[test]
+fn visual_steps_settle_on_the_camera_alone() {
+    // Paper: settling 10.8 s (x), 15.07 s (y), 15.70 s (yaw); MAE 16.1 mm, 17.9 mm, 0.0849 rad.
+    for (name, axis) in [
+        ("visual-step-x", 0),
+        ("visual-step-y", 1),
+        ("visual-step-yaw", 2),
+    ] {
+        let out = run(name);
+        assert_eq!(
+            out.outcome,
+            Outcome::Success,
+            "{name}: {:?}",
+            out.failure_detail
+        );
+        let (_, m) = out
+            .settle
+            .iter()
+            .find(|(s, _)| s == "servo")
+            .expect("settle metrics");
+        let t = m.settling_time_s[axis].expect("settled");
+        assert!(t > 0.0 && t < 15.7, "{name}: settling {t}");
+        let limit = [0.0161, 0.0179, 0.0849][axis];
+        assert!(m.mae[axis] < limit, "{name}: MAE {:?}", m.mae);
+        // The tag was really seen through the rendered camera most of the time.
+        let frames = out.rows.iter().filter(|r| r.tag_detected).count();
+        assert!(frames > 200, "{name}: {frames} detections");
+    }
+}
+
+#[test]
+fn indoor_pickup_rescues_the_target() {
+    let out = run("pickup-indoor");
+    assert_eq!(out.outcome, Outcome::Success, "{:?}", out.failure_detail);
+    let kinds: Vec<&str> = out.events.iter().map(|e| e.kind.as_str()).collect();
+    assert!(kinds.contains(&"captured"), "{kinds:?}");
+    assert!(out.duration_s < 116.0 * 2.0, "{}", out.duration_s);
+    // Carried from the capture on: the last rows have the vehicle in the shore zone.
+    let last = out.rows.last().unwrap();
+    assert!((last.pose[0] - 4.9).abs() < 0.4, "{:?}", last.pose);
+}
+
+fn spec_from(name: &str, edit: impl FnOnce(&mut MissionSpec)) -> MissionSpec {
+    let mut spec = MissionSpec::load(&missions_dir().join(format!("{name}.yaml"))).unwrap();
+    edit(&mut spec);
+    spec
+}
+
+#[test]
+fn a_lost_tag_triggers_a_search_then_recovery() {
+    // Start with the camera 0.6 m off the tag: nothing in view, so the settle step searches.
+    let spec = spec_from("visual-step-x", |s| {
+        s.start.position_m = [2.58, 3.6];
+        s.steps[0].timeout_s = Some(200.0);
+        if let Some(st) = s.steps[0].settle.as_mut() {
+            st.search_when_lost = Some(quadboat::mission::spec::SearchSpec {
+                target: "tag".into(),
+                pattern: Default::default(),
+                spacing_m: 0.25,
+                extent_m: 1.0,
+                speed_mps: 0.1,
+                drift_mps: [0.0, 0.0],
+            });
+        }
+    });
+    let out = run_mission(&spec, missions_dir(), None, |_| {}).unwrap();
+    let kinds: Vec<&str> = out.events.iter().map(|e| e.kind.as_str()).collect();
+    let lost = kinds.iter().position(|k| *k == "tag_lost").expect("lost");
+    let found = kinds
+        .iter()
+        .position(|k| *k == "tag_reacquired")
+        .expect("reacquired");
+    assert!(lost < found);
+    assert_eq!(out.outcome, Outcome::Success, "{:?}", out.failure_detail);
+    // Without a search the same start fails with the named reason.
+    let spec = spec_from("visual-step-x", |s| s.start.position_m = [2.58, 3.6]);
+    let out = run_mission(&spec, missions_dir(), None, |_| {}).unwrap();
+    assert_eq!(out.failure_reason, Some(FailureReason::StepFailed));
+    assert!(out.failure_detail.unwrap().contains("tag_lost"));
+}
+
+#[test]
+fn a_pickup_miss_resettles_and_retries() {
+    // A capture radius of 2 mm cannot be met: the pickup fails, re-settles, fails again.
+    let spec = spec_from("pickup-indoor", |s| {
+        if let Some(p) = s.steps[3].pickup.as_mut() {
+            p.capture_radius_m = 0.002;
+        }
+        s.steps[3].on_failure = quadboat::mission::spec::OnFailure::Retry {
+            times: 1,
+            from: Some("settle".into()),
+        };
+    });
+    let out = run_mission(&spec, missions_dir(), None, |_| {}).unwrap();
+    assert_eq!(out.outcome, Outcome::Failure);
+    assert_eq!(out.failure_reason, Some(FailureReason::StepFailed));
+    assert!(out
+        .failure_detail
+        .as_ref()
+        .unwrap()
+        .contains("capture_missed"));
+    let pickup = out.steps.iter().find(|s| s.name == "pickup").unwrap();
+    assert_eq!(pickup.retries, 1);
+    // The settle ran twice: once before each pickup attempt.
+    let settles = out
+        .events
+        .iter()
+        .filter(|e| e.kind == "step_started" && e.step.as_deref() == Some("settle"))
+        .count();
+    assert_eq!(settles, 2);
+}
+
+#[test]
+fn outdoor_pickup_runs_to_a_named_outcome() {
+    // The outdoor scenario is hard for the current controller (see RESULTS.md): assert only
+    // that it ends within its limits with a reason, deterministically.
+    let a = run("pickup-outdoor");
+    let b = run("pickup-outdoor");
+    assert_eq!(a.outcome, b.outcome);
+    assert_eq!(a.duration_s, b.duration_s);
+    if a.outcome == Outcome::Failure {
+        assert!(a.failure_reason.is_some() && a.failure_detail.is_some());
+    }
+    assert!(a.duration_s <= 400.0 + 0.1);
+}

@@ -17,7 +17,7 @@
 //! neither the optimum nor the plan, only the interior-point path: unscaled, the sign row of an
 //! idle slack carries a multiplier equal to `l1` (1e5), far from every other multiplier, and
 //! the solver needs more iterations: at `N = 20`, 10 instead of 8 with Clarabel's default
-//! settings, 12 instead of 5 with the MPC's ([`SLACK_SCALE`], BENCHMARKS-mpc.md).
+//! settings, 12 instead of 5 with the MPC's ([`SLACK_SCALE`], BENCHMARKS.md).
 //!
 //! `P` and `q` never change (the cost is on the error itself); each step rewrites the
 //! Jacobian entries of `A` and the right-hand side `b`.

@@ -63,7 +63,7 @@ pub struct SoftStateBounds {
     /// Quadratic slack weight (cost per m^2, or per rad^2).
     pub slack_l2_weight: f64,
     /// Which bounds share a slack. One per stage (the default) gives the smaller QP (`N`
-    /// slacks instead of `3N`); BENCHMARKS-mpc.md compares the two.
+    /// slacks instead of `3N`); BENCHMARKS.md compares the two.
     pub slack_grouping: SlackGrouping,
 }
 
@@ -146,7 +146,7 @@ pub struct MpcSettings {
     pub tol_feas: f64,
     /// Whether the solver equilibrates (rescales) the QP at build time. In-place updates
     /// reuse the scaling computed at build. Off by default: without it Clarabel needs 5
-    /// instead of 6 iterations on this QP at `N = 20` (BENCHMARKS-mpc.md), at unchanged
+    /// instead of 6 iterations on this QP at `N = 20` (BENCHMARKS.md), at unchanged
     /// tolerances, and its plans agree with the equilibrated solve to 1e-7 (tests).
     pub equilibrate_enable: bool,
     /// Fraction of the step to the cone boundary the interior-point method takes, in (0, 1)
