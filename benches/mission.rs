@@ -1,0 +1,43 @@
+//! Mission benchmarks: simulated time per wall-clock time of the indoor pickup, in `model`
+//! and `rendered` perception (targets: at least 500x and 25x faster than real time on one
+//! core). Criterion times whole missions; the real-time factor is the mission's simulated
+//! duration over that time, printed once per mode before the measurement.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use quadboat::mission::runner::run_mission;
+use quadboat::mission::spec::MissionSpec;
+use quadboat::mission::vision::PerceptionMode;
+use std::path::Path;
+use std::time::Instant;
+
+fn bench(c: &mut Criterion) {
+    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/missions"));
+    let base =
+        MissionSpec::load(&dir.join("pickup-indoor.yaml")).expect("the shipped mission loads");
+    let mut g = c.benchmark_group("pickup_indoor");
+    g.sample_size(10);
+    for (name, mode) in [
+        ("model", PerceptionMode::Model),
+        ("rendered", PerceptionMode::Rendered),
+    ] {
+        let mut spec = base.clone();
+        spec.perception.mode = mode;
+        let start = Instant::now();
+        let out = run_mission(&spec, dir, None, |_| {}).expect("the mission starts");
+        let wall = start.elapsed().as_secs_f64();
+        println!(
+            "pickup_indoor/{name}: {:?}, {:.1} s simulated in {:.3} s: {:.0}x real time",
+            out.outcome,
+            out.duration_s,
+            wall,
+            out.duration_s / wall
+        );
+        g.bench_function(name, |b| {
+            b.iter(|| run_mission(&spec, dir, None, |_| {}).expect("the mission starts"))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
