@@ -4,8 +4,10 @@
 //! It searches mirror-symmetric postures ([`symmetric_posture`]) on a grid over HEE, HFE and
 //! KFE, with each AEE turned with its HEE so the hulls keep their heading (the thrust
 //! directions of the fully-actuated mode stay as they are), and returns the feasible posture
-//! nearest the current one in joint space. A grid of 2.5 deg steps on HEE and 40 x 20 points
-//! on HFE and KFE (under a second in release) resolves the figures to a few millimetres.
+//! nearest the current one in joint space. With a width constraint the grid is 2.5 deg steps
+//! on HEE and 40 x 20 points on HFE and KFE (under a second in release); heights alone do not
+//! depend on HEE, so without one it keeps the current hip yaw and searches 120 x 60 points of
+//! HFE and KFE (a few milliseconds).
 
 use crate::control::kinematics::{linspace, posture_figures, symmetric_posture, PostureFigures};
 use crate::model::{LegJoints, Posture, VehicleParams};
@@ -59,9 +61,21 @@ pub fn solve_posture(
         return Ok((*current, here));
     }
     let l = &params.joint_limits;
-    let hee: Vec<f64> = linspace(l.hee_rad, 73).collect();
-    let hfe: Vec<f64> = linspace(l.hfe_rad, 40).collect();
-    let kfe: Vec<f64> = linspace(l.kfe_rad, 20).collect();
+    // Heights do not depend on HEE: without a width constraint keep the current hip yaw and
+    // search the leg's flexion alone, on a finer grid.
+    let (hee, hfe, kfe): (Vec<f64>, Vec<f64>, Vec<f64>) = if constraints.max_width_m.is_none() {
+        (
+            vec![current.legs[0].hee_rad],
+            linspace(l.hfe_rad, 120).collect(),
+            linspace(l.kfe_rad, 60).collect(),
+        )
+    } else {
+        (
+            linspace(l.hee_rad, 73).collect(),
+            linspace(l.hfe_rad, 40).collect(),
+            linspace(l.kfe_rad, 20).collect(),
+        )
+    };
     let mut best: Option<(f64, Posture, PostureFigures)> = None;
     let (mut narrowest, mut lowest, mut highest) = (f64::MAX, f64::MAX, f64::MIN);
     for &h in &hee {

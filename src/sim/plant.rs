@@ -124,6 +124,21 @@ pub struct SimPlant {
 /// physics loop.
 const WAVE_FORCE_PERIOD: Period = Period(20_000_000);
 
+/// Joint motion below which the thruster layout and the footprint are not rebuilt, rad. The
+/// joint loops keep the joints creeping by tiny amounts; rebuilding the layout from the leg
+/// kinematics at every physics step for them cost a third of a mission's run time, while a
+/// 1e-4 rad change moves a thrust direction by 1e-4 rad and a hull by under 0.1 mm.
+const LAYOUT_REBUILD_RAD: f64 = 1e-4;
+
+fn posture_moved(a: &Posture, b: &Posture) -> bool {
+    a.legs.iter().zip(&b.legs).any(|(p, q)| {
+        (p.hee_rad - q.hee_rad).abs() > LAYOUT_REBUILD_RAD
+            || (p.hfe_rad - q.hfe_rad).abs() > LAYOUT_REBUILD_RAD
+            || (p.kfe_rad - q.kfe_rad).abs() > LAYOUT_REBUILD_RAD
+            || (p.aee_rad - q.aee_rad).abs() > LAYOUT_REBUILD_RAD
+    })
+}
+
 /// Derives independent stream seeds from one run seed (SplitMix64 finaliser), so that adding
 /// a random source never shifts another's stream.
 fn stream_seed(seed: u64, stream: u64) -> u64 {
@@ -287,7 +302,7 @@ impl SimPlant {
         };
         self.thrusters.step(&thrust_cmd, dt);
         self.joints.step(&self.commands.joint_rates, dt);
-        if *self.joints.posture() != self.layout_posture {
+        if posture_moved(self.joints.posture(), &self.layout_posture) {
             self.layout_posture = *self.joints.posture();
             self.mapping = ThrusterLayout::from_kinematics(&self.vehicle, &self.layout_posture)
                 .mapping_matrix();
