@@ -1301,6 +1301,17 @@ pub fn run_mission(
         let timed_out = step
             .timeout_s
             .is_some_and(|t| now.0 - started.0 >= SimTime::from_secs_f64(t).0);
+        // A step still running past its timeout fails like any other failure.
+        let (tick, timeout) = match tick {
+            Tick::Running if timed_out => (
+                Tick::Failed(format!(
+                    "timed out after {} s",
+                    step.timeout_s.unwrap_or(0.0)
+                )),
+                true,
+            ),
+            other => (other, false),
+        };
         match tick {
             Tick::Done => {
                 if let Running::Settle {
@@ -1337,26 +1348,7 @@ pub fn run_mission(
                     started,
                     now,
                     reason,
-                    false,
-                ) {
-                    Next::Goto(i) => step_index = i,
-                    Next::Abort(r, d) => {
-                        failure = Some((r, d));
-                        break;
-                    }
-                }
-            }
-            Tick::Running if timed_out => {
-                running = None;
-                let reason = format!("timed out after {} s", step.timeout_s.unwrap_or(0.0));
-                match fail_step(
-                    &mut lp,
-                    &mut records,
-                    step_index,
-                    started,
-                    now,
-                    reason,
-                    true,
+                    timeout,
                 ) {
                     Next::Goto(i) => step_index = i,
                     Next::Abort(r, d) => {
