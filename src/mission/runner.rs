@@ -215,6 +215,8 @@ enum Running {
     },
     Pickup {
         target: usize,
+        drift: Vector2<f64>,
+        started_at: SimTime,
         phase: PickupPhase,
         capture_radius_m: f64,
         lowered: Posture,
@@ -345,6 +347,31 @@ struct Loop<'a> {
     vision: Option<(usize, Vision)>,
     seed: u64,
     start_posture: Posture,
+}
+
+/// A pose held still (zero feed-forward velocity).
+struct Still(Pose2);
+
+impl Trajectory for Still {
+    fn sample(&self, _t_s: f64) -> RefPoint {
+        RefPoint::new(self.0, Twist2::default())
+    }
+
+    fn duration_s(&self) -> f64 {
+        0.0
+    }
+}
+
+/// Holding `goal` while it drifts at `drift` (inertial, m/s): the MPC gets the drift as
+/// feed-forward instead of lagging behind a floating target.
+fn drifting_hold(goal: Pose2, drift: Vector2<f64>, now: SimTime) -> Motion {
+    Motion::Follow {
+        trajectory: std::sync::Arc::new(Drifting {
+            inner: Still(goal),
+            drift,
+        }),
+        t0: now,
+    }
 }
 
 /// A trajectory carried along by a constant drift (a search pattern around a drifting datum).
@@ -651,11 +678,14 @@ impl Loop<'_> {
                 self.ensure_vision(target)?;
                 let est = self.tracked(now).ok_or("the tag is not in view")?;
                 let goal = Vision::goal_pose(&est.error, [0.0, 0.0]);
+                let drift = Vector2::new(est.rate.x, est.rate.y);
                 let mv = LinearMove::new(pose, goal, p.advance_speed_mps, 0.2)
                     .map_err(|e| e.to_string())?;
                 let arrive = now.after(secs(mv.duration_s()));
+                // The target keeps drifting while it passes under the body and while the body
+                // lowers: the goal moves with the last estimated drift.
                 self.motion = Motion::Follow {
-                    trajectory: std::sync::Arc::new(mv),
+                    trajectory: std::sync::Arc::new(Drifting { inner: mv, drift }),
                     t0: now,
                 };
                 let hold = self.joint_target;
@@ -671,6 +701,8 @@ impl Loop<'_> {
                 .0;
                 Running::Pickup {
                     target,
+                    drift,
+                    started_at: now,
                     phase: PickupPhase::Advance { goal, arrive },
                     capture_radius_m: p.capture_radius_m,
                     lowered,
@@ -859,7 +891,8 @@ impl Loop<'_> {
                     if searching.take().is_some() {
                         self.event(now, "tag_reacquired", Some(name), String::new());
                     }
-                    self.motion = Motion::Hold(Vision::goal_pose(&est.error, *offset));
+                    let drift = Vector2::new(est.rate.x, est.rate.y);
+                    self.motion = drifting_hold(Vision::goal_pose(&est.error, *offset), drift, now);
                     let e = Vision::body_error(&est.error, &pose);
                     let within = (e.x - offset[0]).abs() <= *tolerance_m
                         && (e.y - offset[1]).abs() <= *tolerance_m
@@ -908,6 +941,8 @@ impl Loop<'_> {
             }
             Running::Pickup {
                 target,
+                drift,
+                started_at,
                 phase,
                 capture_radius_m,
                 lowered,
@@ -915,11 +950,14 @@ impl Loop<'_> {
                 tolerance_rad,
             } => match *phase {
                 PickupPhase::Advance { goal, arrive } => {
-                    let close = (pose.position() - goal.position()).norm() < 0.02;
+                    let elapsed = (now.0 - started_at.0) as f64 / 1e9;
+                    let moved = goal.position() + *drift * elapsed;
+                    let close = (pose.position() - moved).norm() < 0.02;
                     if now >= arrive && close {
                         self.joint_target = *lowered;
-                        self.motion = Motion::Hold(goal);
-                        *phase = PickupPhase::Lower { goal };
+                        let here = Pose2::new(moved.x, moved.y, goal.yaw_rad);
+                        self.motion = drifting_hold(here, *drift, now);
+                        *phase = PickupPhase::Lower { goal: here };
                     }
                     Tick::Running
                 }
