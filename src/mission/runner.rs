@@ -483,7 +483,7 @@ impl Loop<'_> {
     }
 
     fn joints_reached(&self, target: &Posture, tolerance_rad: f64) -> bool {
-        let q = self.plant.sense_joints();
+        let q = self.plant.encoder_posture();
         q.legs.iter().zip(&target.legs).all(|(a, b)| {
             [
                 a.hee_rad - b.hee_rad,
@@ -781,21 +781,7 @@ impl Loop<'_> {
                 target,
                 tolerance_rad,
             } => {
-                let q = self.plant.sense_joints();
-                let worst = q
-                    .legs
-                    .iter()
-                    .zip(&target.legs)
-                    .flat_map(|(a, b)| {
-                        [
-                            a.hee_rad - b.hee_rad,
-                            a.hfe_rad - b.hfe_rad,
-                            a.kfe_rad - b.kfe_rad,
-                            a.aee_rad - b.aee_rad,
-                        ]
-                    })
-                    .fold(0.0f64, |m, d| m.max(d.abs()));
-                if worst <= *tolerance_rad {
+                if self.joints_reached(target, *tolerance_rad) {
                     Tick::Done
                 } else {
                     Tick::Running
@@ -813,7 +799,7 @@ impl Loop<'_> {
                 hold,
             } => {
                 let i = leg.index();
-                let measured = self.plant.sense_joints().legs[i];
+                let measured = self.plant.encoder_posture().legs[i];
                 let Some(t0) = *circle_t0 else {
                     // Positioning: wait until the leg stands at its start joints.
                     let d = [
@@ -1006,9 +992,8 @@ impl Loop<'_> {
         }
     }
 
-    /// The reference now and over the MPC horizon.
-    fn horizon(&self, now: SimTime) -> Vec<RefPoint> {
-        let n = self.mpc.settings().horizon_steps + 1;
+    /// `n` reference points from now, at the MPC's step (`n = 1`: the reference now).
+    fn horizon(&self, now: SimTime, n: usize) -> Vec<RefPoint> {
         let ts = self.mpc.settings().ts_s;
         match &self.motion {
             Motion::Hold(p) => vec![RefPoint::new(*p, Twist2::default()); n],
@@ -1018,13 +1003,6 @@ impl Loop<'_> {
             }
             _ => vec![RefPoint::new(self.pose(), Twist2::default()); n],
         }
-    }
-}
-
-impl SimPlant {
-    /// The joint encoders without drawing a pose fix (for step logic between fixes).
-    fn sense_joints(&self) -> Posture {
-        self.encoder_posture()
     }
 }
 
@@ -1178,11 +1156,13 @@ pub fn run_mission(
 
         // Movement control.
         let pose = lp.pose();
-        let refs = lp.horizon(now);
+        // The full horizon only when the MPC runs (10 Hz); the reference now every tick.
+        let reference_now = lp.horizon(now, 1)[0];
         if let Motion::Velocity(v) = lp.motion {
             lp.v_cmd = v;
         } else if now >= next_mpc {
             next_mpc = next_mpc.after(mpc_period);
+            let refs = lp.horizon(now, lp.mpc.settings().horizon_steps + 1);
             let eta_e = pose.error_to(&refs[0].pose);
             match lp.mpc.step(&eta_e, &refs) {
                 Ok(out) => {
@@ -1203,7 +1183,7 @@ pub fn run_mission(
             }
         }
         let wrench = lp.velocity.update(&lp.v_cmd, &lp.filter.twist(), dt);
-        let encoders = lp.plant.sense_joints();
+        let encoders = lp.plant.encoder_posture();
         if encoders != lp.allocator_posture {
             let layout = ThrusterLayout::from_kinematics(&lp.vehicle, &encoders);
             if let Ok(a) =
@@ -1258,7 +1238,7 @@ pub fn run_mission(
         } else {
             step.name.clone()
         };
-        let reference = scored_ref.then(|| refs[0].pose);
+        let reference = scored_ref.then_some(reference_now.pose);
         let row = TelemetryRow {
             time_s: now.as_secs_f64(),
             step: step_label,
