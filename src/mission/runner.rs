@@ -21,6 +21,7 @@ use crate::control::posture::{solve_posture, FigureConstraints};
 use crate::control::reference::{HeadingMode, Polyline};
 use crate::control::reference::{LinearMove, RefPoint, Trajectory};
 use crate::control::velocity::{PoseFilter, VelocityController};
+use crate::mission::settle::{SettleMonitor, SettleState};
 use crate::mission::spec::{
     LegPlane, MissionSpec, OnFailure, SearchPattern, SearchSpec, StepAction, StepSpec, TeleopSpec,
 };
@@ -206,7 +207,7 @@ enum Running {
         tolerance_m: f64,
         tolerance_rad: f64,
         dwell: Period,
-        inside_since: Option<SimTime>,
+        monitor: SettleMonitor,
         search: Option<SearchSpec>,
         searching: Option<SimTime>,
     },
@@ -662,7 +663,7 @@ impl Loop<'_> {
                     tolerance_m: st.tolerance_m,
                     tolerance_rad: st.tolerance_rad,
                     dwell: secs(st.dwell_s),
-                    inside_since: None,
+                    monitor: SettleMonitor::new(st),
                     search: st.search_when_lost.clone(),
                     searching: None,
                 }
@@ -865,14 +866,12 @@ impl Loop<'_> {
             }
             Running::Settle {
                 offset,
-                tolerance_m,
-                tolerance_rad,
-                dwell,
-                inside_since,
+                monitor,
                 search,
                 searching,
                 ..
             } => {
+                let t_s = now.as_secs_f64();
                 if let Some(est) = self.tracked(now) {
                     if searching.take().is_some() {
                         self.event(now, "tag_reacquired", Some(name), String::new());
@@ -880,20 +879,12 @@ impl Loop<'_> {
                     let drift = Vector2::new(est.rate.x, est.rate.y);
                     self.motion = drifting_hold(Vision::goal_pose(&est.error, *offset), drift, now);
                     let e = Vision::body_error(&est.error, &pose);
-                    let within = (e.x - offset[0]).abs() <= *tolerance_m
-                        && (e.y - offset[1]).abs() <= *tolerance_m
-                        && e.z.abs() <= *tolerance_rad;
-                    if within {
-                        let since = *inside_since.get_or_insert(now);
-                        if now.0 - since.0 >= dwell.0 {
-                            return Tick::Done;
-                        }
-                    } else {
-                        *inside_since = None;
+                    if monitor.update(t_s, e.into(), true) == SettleState::Settled {
+                        return Tick::Done;
                     }
                     return Tick::Running;
                 }
-                *inside_since = None;
+                monitor.update(t_s, Vector3::zeros().into(), false);
                 let lost_after = secs(self.spec.perception.estimator.lost_after_s);
                 if now.0 - started.0 < lost_after.0 {
                     return Tick::Running;
