@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 pub mod check;
 pub mod detect;
+pub mod eval;
 pub mod run;
 pub mod vehicle;
 
@@ -25,6 +26,8 @@ pub struct Cli {
 pub enum Command {
     /// Run a YAML mission in the simulator and write its report.
     Run(run::RunArgs),
+    /// Run a Monte Carlo campaign of a mission (or merge shard outputs).
+    Eval(eval::EvalArgs),
     /// Validate mission files without running them.
     Check(check::CheckArgs),
     /// Print the vehicle's derived figures: leg reach, body heights, widths, thrust envelope.
@@ -37,6 +40,7 @@ pub enum Command {
 pub fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Run(args) => args.execute(),
+        Command::Eval(args) => args.execute(),
         Command::Check(args) => args.execute(),
         Command::Vehicle(args) => args.execute(),
         Command::Detect(args) => args.execute(),

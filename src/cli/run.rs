@@ -34,7 +34,8 @@ pub fn mission_dir(path: &Path) -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("."))
 }
 
-fn timestamp() -> String {
+/// The current UTC time as `YYYYMMDDTHHMMSSZ`, for default output directory names.
+pub fn timestamp() -> String {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());

@@ -19,20 +19,20 @@ use super::record::{Scene, TelemetryRow};
 use super::stats::{control_effort, tracking_errors};
 
 /// Font family name under which the embedded font is registered.
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 /// Outer margin of every chart, px.
-const MARGIN_PX: u32 = 12;
+pub(crate) const MARGIN_PX: u32 = 12;
 /// Height of the x-axis label area, px.
-const X_LABEL_AREA_PX: u32 = 42;
+pub(crate) const X_LABEL_AREA_PX: u32 = 42;
 /// Width of the y-axis label area, px.
-const Y_LABEL_AREA_PX: u32 = 76;
+pub(crate) const Y_LABEL_AREA_PX: u32 = 76;
 /// Title font size, px.
-const TITLE_PX: u32 = 22;
+pub(crate) const TITLE_PX: u32 = 22;
 /// Axis label font size, px.
-const LABEL_PX: u32 = 15;
+pub(crate) const LABEL_PX: u32 = 15;
 
 /// Series colours: one per leg or thruster (1..4), then the reference.
-const SERIES: [RGBColor; 4] = [
+pub(crate) const SERIES: [RGBColor; 4] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -147,17 +147,18 @@ fn ensure_font() -> Result<(), PlotError> {
 }
 
 /// A figure that can draw itself on any plotters backend.
-trait Figure {
+pub(crate) trait Figure {
+    /// Draws the figure on `root`.
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
 }
 
 /// Flattens a plotters error to text (its types differ per backend).
-fn text<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String {
+pub(crate) fn text<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String {
     e.to_string()
 }
 
 /// Draws `figure` to `dir/stem.png` and `dir/stem.svg`.
-fn render(
+pub(crate) fn render(
     dir: &Path,
     stem: &str,
     size: PlotSize,
@@ -222,7 +223,7 @@ impl Bounds {
 }
 
 /// A value range padded by 5 % (or ±1 around a constant), never empty or inverted.
-fn padded(lo: f64, hi: f64) -> (f64, f64) {
+pub(crate) fn padded(lo: f64, hi: f64) -> (f64, f64) {
     if lo > hi {
         return (0.0, 1.0);
     }
@@ -276,7 +277,7 @@ struct Panel<'a> {
 
 /// Decimals for tick labels on an axis spanning `span`: enough to tell apart ticks about
 /// `span / 10` apart, at most six.
-fn tick_decimals(span: f64) -> usize {
+pub(crate) fn tick_decimals(span: f64) -> usize {
     if !(span.is_finite() && span > 0.0) {
         return 2;
     }
@@ -284,7 +285,7 @@ fn tick_decimals(span: f64) -> usize {
 }
 
 /// A tick label with `decimals` places and no negative zero ("-0.0" reads as a sign error).
-fn tick_label(value: f64, decimals: usize) -> String {
+pub(crate) fn tick_label(value: f64, decimals: usize) -> String {
     let s = format!("{value:.decimals$}");
     match s.strip_prefix('-') {
         Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),

@@ -1,0 +1,241 @@
+//! `quadboat eval`: runs a Monte Carlo campaign (or one shard of it) and writes its summary;
+//! `quadboat eval merge` combines shard outputs.
+
+use anyhow::Context;
+use clap::{Args, Subcommand};
+use quadboat::eval::report::{CampaignSummary, TrialStats};
+use quadboat::eval::runner::{merge_outputs, run_campaign, CampaignProgress, RunOptions, Shard};
+use quadboat::eval::spec::Campaign;
+use quadboat::telemetry::table::{Align, Table};
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// Arguments of `quadboat eval`.
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct EvalArgs {
+    /// `merge`: combine shard outputs.
+    #[command(subcommand)]
+    pub command: Option<EvalCommand>,
+    /// The campaign file (YAML).
+    #[arg(required = true)]
+    pub campaign: Option<PathBuf>,
+    /// Output directory (default `runs/eval-<campaign>-<UTC timestamp>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Trials per sweep point, instead of the campaign's.
+    #[arg(long)]
+    pub trials: Option<u64>,
+    /// Worker threads (default: one per core).
+    #[arg(long, default_value_t = 0)]
+    pub jobs: usize,
+    /// Continue the campaign in `--out`, skipping the trials already in its trials.jsonl.
+    #[arg(long)]
+    pub resume: bool,
+    /// Run only shard K of N (K from 0): every N-th trial, for batch systems.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
+    /// Also write each trial's full run report (telemetry, plots) under `runs/`.
+    #[arg(long)]
+    pub keep_runs: bool,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Subcommands of `quadboat eval`.
+#[derive(Debug, Subcommand)]
+pub enum EvalCommand {
+    /// Combine the outputs of shards of one campaign into one summary.
+    Merge(MergeArgs),
+}
+
+/// Arguments of `quadboat eval merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The shard output directories.
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Output directory (default `<first directory>-merged`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// The campaign file, when it has moved since the shards ran.
+    #[arg(long)]
+    pub campaign: Option<PathBuf>,
+}
+
+fn fmt_duration(s: f64) -> String {
+    let s = s.max(0.0).round() as u64;
+    if s >= 3600 {
+        format!("{}h{:02}m", s / 3600, s / 60 % 60)
+    } else {
+        format!("{}m{:02}s", s / 60, s % 60)
+    }
+}
+
+/// Progress on stderr: one rewritten line on a terminal, a line per tenth otherwise.
+struct ProgressLine {
+    start: Instant,
+    terminal: bool,
+    last_tenth: Mutex<usize>,
+}
+
+impl ProgressLine {
+    fn show(&self, p: &CampaignProgress) {
+        let elapsed = self.start.elapsed().as_secs_f64();
+        let ran = p.done - p.resumed;
+        let eta = if ran > 0 {
+            fmt_duration(elapsed / ran as f64 * (p.total - p.done) as f64)
+        } else {
+            "-".into()
+        };
+        let rate = 100.0 * p.successes as f64 / p.done.max(1) as f64;
+        let line = format!(
+            "{:>7}/{} trials  success {rate:5.1} %  elapsed {}  ETA {eta}",
+            p.done,
+            p.total,
+            fmt_duration(elapsed)
+        );
+        let mut err = std::io::stderr().lock();
+        if self.terminal {
+            let _ = write!(err, "\r{line}   ");
+        } else {
+            let tenth = 10 * p.done / p.total.max(1);
+            let mut last = self
+                .last_tenth
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            if tenth > *last || p.done == p.total {
+                *last = tenth;
+                let _ = writeln!(err, "{line}");
+            }
+        }
+    }
+}
+
+fn stats_row(label: String, s: &TrialStats) -> Vec<String> {
+    let t = s.completion_time_s;
+    vec![
+        label,
+        s.trials.to_string(),
+        s.successes.to_string(),
+        s.success_rate
+            .map_or("-".into(), |r| format!("{:.1}", 100.0 * r)),
+        format!("{:.1}-{:.1}", 100.0 * s.ci95[0], 100.0 * s.ci95[1]),
+        t.map_or("-".into(), |t| format!("{:.1}", t.mean)),
+        t.map_or("-".into(), |t| format!("{:.1}", t.median)),
+        t.map_or("-".into(), |t| format!("{:.1}", t.p90)),
+    ]
+}
+
+fn print_summary(summary: &CampaignSummary, out_dir: &Path) -> anyhow::Result<()> {
+    let mut stdout = std::io::stdout().lock();
+    writeln!(
+        stdout,
+        "campaign {}  mission {}  perception {}",
+        summary.campaign, summary.mission, summary.perception
+    )?;
+    let mut t = Table::new(&[
+        ("", Align::Left),
+        ("trials", Align::Right),
+        ("successes", Align::Right),
+        ("rate %", Align::Right),
+        ("95% CI %", Align::Right),
+        ("mean s", Align::Right),
+        ("median s", Align::Right),
+        ("p90 s", Align::Right),
+    ]);
+    t.row(stats_row("all".into(), &summary.overall));
+    if let Some(sweep) = &summary.sweep {
+        for p in &sweep.points {
+            let label = p
+                .values
+                .iter()
+                .map(|(k, v)| format!("{k}={v}"))
+                .collect::<Vec<_>>()
+                .join(" ");
+            t.row(stats_row(label, &p.stats));
+        }
+    }
+    writeln!(stdout, "{t}")?;
+    if !summary.overall.failures.is_empty() {
+        let causes: Vec<String> = summary
+            .overall
+            .failures
+            .iter()
+            .map(|(k, v)| format!("{k} {v}"))
+            .collect();
+        writeln!(stdout, "failures: {}", causes.join(", "))?;
+    }
+    writeln!(stdout, "Report: {}", out_dir.join("report.md").display())?;
+    Ok(())
+}
+
+impl EvalArgs {
+    /// Runs the campaign (or the merge) and prints its summary.
+    pub fn execute(self) -> anyhow::Result<ExitCode> {
+        if let Some(EvalCommand::Merge(m)) = self.command {
+            return m.execute();
+        }
+        let Some(file) = self.campaign else {
+            anyhow::bail!("no campaign file given");
+        };
+        let campaign = Campaign::load(&file).context("loading the campaign")?;
+        if self.resume && self.out.is_none() {
+            anyhow::bail!("--resume needs the --out directory of the campaign to continue");
+        }
+        let out_dir = self.out.clone().unwrap_or_else(|| {
+            PathBuf::from("runs").join(format!(
+                "eval-{}-{}",
+                campaign.spec.name,
+                super::run::timestamp()
+            ))
+        });
+        let options = RunOptions {
+            trials: self.trials,
+            jobs: self.jobs,
+            resume: self.resume,
+            shard: self.shard,
+            keep_runs: self.keep_runs,
+        };
+        let line = ProgressLine {
+            start: Instant::now(),
+            terminal: std::io::stderr().is_terminal(),
+            last_tenth: Mutex::new(0),
+        };
+        let quiet = self.quiet;
+        let result = run_campaign(&campaign, &out_dir, &options, &|p| {
+            if !quiet {
+                line.show(p);
+            }
+        });
+        if line.terminal && !quiet {
+            eprintln!();
+        }
+        let outcome = result.with_context(|| format!("running {}", file.display()))?;
+        print_summary(&outcome.summary, &out_dir)?;
+        println!(
+            "{} trials run now in {:.1} s wall time.",
+            outcome.ran,
+            line.start.elapsed().as_secs_f64()
+        );
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
+impl MergeArgs {
+    /// Merges the shard outputs and prints the summary.
+    pub fn execute(self) -> anyhow::Result<ExitCode> {
+        let out_dir = self.out.clone().unwrap_or_else(|| {
+            let first = self.dirs[0].to_string_lossy().trim_end_matches('/').to_string();
+            PathBuf::from(format!("{first}-merged"))
+        });
+        let outcome = merge_outputs(&self.dirs, &out_dir, self.campaign.as_deref())
+            .context("merging campaign outputs")?;
+        print_summary(&outcome.summary, &out_dir)?;
+        Ok(ExitCode::SUCCESS)
+    }
+}

@@ -1,0 +1,10 @@
+//! Offline evaluation: Monte Carlo campaigns over a base mission ([`spec`]), their parameter
+//! distributions and per-trial seeds ([`sample`]), running them in parallel with results
+//! appended as trials finish ([`runner`]), and their statistics ([`stats`]) and reports
+//! ([`report`]).
+
+pub mod report;
+pub mod runner;
+pub mod sample;
+pub mod spec;
+pub mod stats;

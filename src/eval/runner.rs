@@ -1,0 +1,715 @@
+//! Running a campaign: the trial plan, parallel trials on a local rayon pool, `trials.jsonl`
+//! written as trials finish, resumption, shards and merging shard outputs.
+//!
+//! An output directory holds `meta.json` (which campaign, its hash, the trial count and the
+//! shard), `trials.jsonl` (one [`TrialRecord`] per finished trial, appended and flushed by a
+//! single writer as each trial ends, in completion order), and the reports written from the
+//! records sorted by trial: `summary.json`, `report.md` and the plots. Because the summary is
+//! computed from sorted records only, it is the same bytes whatever the job count, order,
+//! sharding or resumption.
+
+use crate::eval::report::{write_reports, CampaignSummary, ReportError};
+use crate::eval::sample::{parameter_rng, trial_seed};
+use crate::eval::spec::{mission_from_value, resolve_alias, set_path, Campaign, CampaignError};
+use crate::mission::report::{write_report, Summary};
+use crate::mission::runner::run_mission;
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+use std::sync::Mutex;
+
+/// Name of the per-trial results file.
+pub const TRIALS_FILE: &str = "trials.jsonl";
+/// Name of the output's description file.
+pub const META_FILE: &str = "meta.json";
+
+/// One step of a trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrialStep {
+    /// Step name.
+    pub name: String,
+    /// `success` or `failure` (of its last run).
+    pub outcome: String,
+    /// Time spent in it, s.
+    pub duration_s: f64,
+    /// Retries.
+    pub retries: u32,
+}
+
+/// Key metrics of a trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrialMetrics {
+    /// MPC solves.
+    pub mpc_solves: u64,
+    /// MPC fallbacks.
+    pub mpc_fallbacks: u64,
+    /// Collisions recorded.
+    pub collisions: usize,
+}
+
+/// One line of `trials.jsonl`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrialRecord {
+    /// Sweep point (0 without a sweep).
+    pub point: usize,
+    /// Trial index within the point.
+    pub index: u64,
+    /// The trial's seed (also the mission's).
+    pub seed: u64,
+    /// Every drawn or swept value, by parameter name as written in the campaign.
+    pub parameters: BTreeMap<String, serde_json::Value>,
+    /// `success` or `failure`.
+    pub outcome: String,
+    /// Why it failed (the mission's failure reason).
+    pub failure_reason: Option<String>,
+    /// Detail of the failure.
+    pub failure_detail: Option<String>,
+    /// Simulated duration, s.
+    pub duration_s: f64,
+    /// The steps in mission order.
+    pub steps: Vec<TrialStep>,
+    /// Key metrics.
+    pub metrics: TrialMetrics,
+}
+
+impl TrialRecord {
+    /// The trial succeeded.
+    pub fn success(&self) -> bool {
+        self.outcome == "success"
+    }
+}
+
+/// `--shard K/N`: this process runs the trials whose running number is `K` modulo `N`
+/// (`K` counts from 0, as Slurm's `--array=0-(N-1)` does).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// This shard, `0..count`.
+    pub index: u64,
+    /// Number of shards.
+    pub count: u64,
+}
+
+impl FromStr for Shard {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let parsed = s
+            .split_once('/')
+            .and_then(|(k, n)| Some((k.trim().parse().ok()?, n.trim().parse().ok()?)));
+        match parsed {
+            Some((index, count)) if count > 0 && index < count => Ok(Self { index, count }),
+            Some((index, count)) => Err(format!(
+                "shard {index}/{count}: need N >= 1 and K in 0..N (K counts from 0)"
+            )),
+            None => Err(format!("`{s}` is not K/N, for example 0/4")),
+        }
+    }
+}
+
+impl fmt::Display for Shard {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// `meta.json`: which campaign an output directory holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Meta {
+    /// Campaign name.
+    pub campaign: String,
+    /// [`Campaign::hash`]: outputs merge or resume only with the same hash.
+    pub campaign_hash: String,
+    /// The campaign file, as given.
+    pub campaign_file: PathBuf,
+    /// Trials per sweep point.
+    pub trials: u64,
+    /// Sweep points.
+    pub points: usize,
+    /// The shard run here, if any.
+    pub shard: Option<Shard>,
+}
+
+/// How to run a campaign.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Trials per point instead of the campaign's.
+    pub trials: Option<u64>,
+    /// Worker threads (0: one per core).
+    pub jobs: usize,
+    /// Skip the trials already in the output's `trials.jsonl`.
+    pub resume: bool,
+    /// Run one shard only.
+    pub shard: Option<Shard>,
+    /// Also write each trial's full run report into `runs/p<point>-t<index>/`.
+    pub keep_runs: bool,
+}
+
+/// Progress after each finished trial.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CampaignProgress {
+    /// Trials finished, including those resumed from the file.
+    pub done: usize,
+    /// Trials to finish in this run (this shard), including resumed ones.
+    pub total: usize,
+    /// Successes among the finished.
+    pub successes: usize,
+    /// Trials that were already in the file.
+    pub resumed: usize,
+}
+
+/// An error running a campaign; anything already finished stays in `trials.jsonl`.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    /// The campaign could not be loaded.
+    #[error(transparent)]
+    Campaign(#[from] CampaignError),
+    /// A file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating-system error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A line of `trials.jsonl` or a `meta.json` is not what this version writes.
+    #[error("{}:{line}: {message}", path.display())]
+    BadFile {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// The output directory already holds results and `--resume` was not given.
+    #[error("{} already holds trial results: pass --resume to continue them, or choose another --out", dir.display())]
+    Existing {
+        /// The directory.
+        dir: PathBuf,
+    },
+    /// The output directory holds results of a different campaign (or campaign version).
+    #[error("{}: {message}", dir.display())]
+    Mismatch {
+        /// The directory.
+        dir: PathBuf,
+        /// What differs and what to do.
+        message: String,
+    },
+    /// A trial could not start (its drawn parameters make an invalid mission, or the vehicle
+    /// cannot be built).
+    #[error("{}: trial {index} of point {point} (parameters {parameters}): {message}", file.display())]
+    Trial {
+        /// The campaign file.
+        file: PathBuf,
+        /// Sweep point.
+        point: usize,
+        /// Trial index.
+        index: u64,
+        /// The drawn values, as JSON.
+        parameters: String,
+        /// What the mission rejected.
+        message: String,
+    },
+    /// The thread pool could not be built.
+    #[error("cannot start {jobs} worker threads: {message}")]
+    Pool {
+        /// Requested threads.
+        jobs: usize,
+        /// The error.
+        message: String,
+    },
+    /// The reports could not be written (the trial records are kept).
+    #[error(transparent)]
+    Report(#[from] ReportError),
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> EvalError + '_ {
+    move |source| EvalError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// One trial to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+struct TrialId {
+    point: usize,
+    index: u64,
+}
+
+/// The mission tree of a trial and the values it got, by parameter name.
+///
+/// # Errors
+/// A message when a value does not fit the mission's tree.
+pub fn trial_mission(
+    campaign: &Campaign,
+    point: &[serde_yaml::Value],
+    seed: u64,
+) -> Result<(serde_yaml::Value, BTreeMap<String, serde_json::Value>), String> {
+    let mut tree = campaign.base.clone();
+    let mut values = BTreeMap::new();
+    let mut rng = parameter_rng(seed);
+    for (s, v) in campaign.spec.sweep.iter().zip(point) {
+        set_path(&mut tree, resolve_alias(&s.path), v.clone())?;
+        values.insert(s.path.clone(), yaml_to_json(v));
+    }
+    for (p, d) in campaign.spec.parameters.iter().zip(&campaign.distributions) {
+        let v = d.sample(&mut rng);
+        set_path(&mut tree, resolve_alias(&p.path), v.clone())?;
+        values.insert(p.path.clone(), yaml_to_json(&v));
+    }
+    Ok((tree, values))
+}
+
+fn yaml_to_json(v: &serde_yaml::Value) -> serde_json::Value {
+    serde_json::to_value(v).unwrap_or(serde_json::Value::Null)
+}
+
+fn enum_name<T: Serialize>(v: &T) -> String {
+    serde_json::to_value(v)
+        .ok()
+        .and_then(|j| j.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
+/// Runs one trial to its record.
+fn run_trial(
+    campaign: &Campaign,
+    points: &[Vec<serde_yaml::Value>],
+    id: TrialId,
+    keep_runs: Option<&Path>,
+) -> Result<TrialRecord, EvalError> {
+    let seed = trial_seed(campaign.spec.seed, id.index);
+    let fail = |parameters: &BTreeMap<String, serde_json::Value>, message: String| {
+        EvalError::Trial {
+            file: campaign.file.clone(),
+            point: id.point,
+            index: id.index,
+            parameters: serde_json::to_string(parameters).unwrap_or_default(),
+            message,
+        }
+    };
+    let (tree, parameters) =
+        trial_mission(campaign, &points[id.point], seed).map_err(|m| fail(&BTreeMap::new(), m))?;
+    let spec = mission_from_value(&tree).map_err(|m| fail(&parameters, m))?;
+    let out = run_mission(&spec, &campaign.mission_dir, Some(seed), |_| {})
+        .map_err(|e| fail(&parameters, e.to_string()))?;
+    if let Some(dir) = keep_runs {
+        let dir = dir.join(format!("p{}-t{}", id.point, id.index));
+        write_report(&dir, &out).map_err(|e| EvalError::Report(ReportError::Run(e.to_string())))?;
+    }
+    let summary = Summary::of(&out);
+    Ok(TrialRecord {
+        point: id.point,
+        index: id.index,
+        seed,
+        parameters,
+        outcome: enum_name(&out.outcome),
+        failure_reason: out.failure_reason.as_ref().map(enum_name),
+        failure_detail: out.failure_detail.clone(),
+        duration_s: out.duration_s,
+        steps: out
+            .steps
+            .iter()
+            .map(|s| TrialStep {
+                name: s.name.clone(),
+                outcome: enum_name(&s.outcome),
+                duration_s: s.duration_s,
+                retries: s.retries,
+            })
+            .collect(),
+        metrics: TrialMetrics {
+            mpc_solves: out.mpc.solves,
+            mpc_fallbacks: out.mpc.fallbacks,
+            collisions: summary.metrics.collisions,
+        },
+    })
+}
+
+/// Reads `trials.jsonl`. A last line without its newline is a write cut short by a kill and
+/// is dropped (and cut from the file when `repair`); any other bad line is an error.
+///
+/// # Errors
+/// [`EvalError::BadFile`] with the line, or [`EvalError::Io`].
+pub fn read_trials(path: &Path, repair: bool) -> Result<Vec<TrialRecord>, EvalError> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(io_err(path)(e)),
+    };
+    let mut records = Vec::new();
+    let mut good_bytes = 0;
+    let complete = text.ends_with('\n');
+    let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    for (k, line) in lines.iter().enumerate() {
+        let last = k + 1 == lines.len();
+        if line.trim().is_empty() {
+            good_bytes += line.len();
+            continue;
+        }
+        match serde_json::from_str::<TrialRecord>(line) {
+            Ok(r) if !(last && !complete) => {
+                records.push(r);
+                good_bytes += line.len();
+            }
+            Err(e) if !(last && !complete) => {
+                return Err(EvalError::BadFile {
+                    path: path.to_path_buf(),
+                    line: k + 1,
+                    message: format!(
+                        "not a trial record ({e}); remove the line, or run the campaign into a \
+                         fresh --out"
+                    ),
+                })
+            }
+            // The cut-off last line: dropped, its trial runs again.
+            _ => {}
+        }
+    }
+    if repair && good_bytes < text.len() {
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(io_err(path))?;
+        file.set_len(good_bytes as u64).map_err(io_err(path))?;
+    }
+    Ok(records)
+}
+
+/// Reads an output's `meta.json`.
+///
+/// # Errors
+/// [`EvalError::Io`] or [`EvalError::BadFile`].
+pub fn read_meta(dir: &Path) -> Result<Meta, EvalError> {
+    let path = dir.join(META_FILE);
+    let text = std::fs::read_to_string(&path).map_err(io_err(&path))?;
+    serde_json::from_str(&text).map_err(|e| EvalError::BadFile {
+        path: path.clone(),
+        line: e.line(),
+        message: format!("not a campaign meta file: {e}"),
+    })
+}
+
+fn write_meta(dir: &Path, meta: &Meta) -> Result<(), EvalError> {
+    let path = dir.join(META_FILE);
+    let text = serde_json::to_string_pretty(meta).unwrap_or_default() + "\n";
+    std::fs::write(&path, text).map_err(io_err(&path))
+}
+
+/// Sorted by trial, one record per trial (the first written wins if a trial appears twice).
+fn sorted_unique(mut records: Vec<TrialRecord>) -> Vec<TrialRecord> {
+    records.sort_by_key(|r| (r.point, r.index));
+    records.dedup_by_key(|r| (r.point, r.index));
+    records
+}
+
+/// What a campaign run left.
+#[derive(Debug, Clone)]
+pub struct CampaignOutcome {
+    /// Every finished trial of this output, sorted.
+    pub records: Vec<TrialRecord>,
+    /// The summary written to `summary.json`.
+    pub summary: CampaignSummary,
+    /// Trials run now (not resumed).
+    pub ran: usize,
+}
+
+/// Runs a campaign (or one shard of it) into `out_dir` and writes its reports.
+/// `progress` is called after each finished trial, from the writer.
+///
+/// # Errors
+/// [`EvalError`]; trials finished before the error stay in `trials.jsonl`.
+pub fn run_campaign(
+    campaign: &Campaign,
+    out_dir: &Path,
+    options: &RunOptions,
+    progress: &(dyn Fn(&CampaignProgress) + Sync),
+) -> Result<CampaignOutcome, EvalError> {
+    let trials = options.trials.unwrap_or(campaign.spec.trials);
+    let points = campaign.sweep_points();
+    let meta = Meta {
+        campaign: campaign.spec.name.clone(),
+        campaign_hash: campaign.hash(),
+        campaign_file: campaign.file.clone(),
+        trials,
+        points: points.len(),
+        shard: options.shard,
+    };
+    let trials_path = out_dir.join(TRIALS_FILE);
+    let mut done = Vec::new();
+    if trials_path.exists() {
+        if !options.resume {
+            let existing = read_trials(&trials_path, false)?;
+            if !existing.is_empty() {
+                return Err(EvalError::Existing {
+                    dir: out_dir.to_path_buf(),
+                });
+            }
+        } else {
+            let old = read_meta(out_dir)?;
+            if old.campaign_hash != meta.campaign_hash {
+                return Err(EvalError::Mismatch {
+                    dir: out_dir.to_path_buf(),
+                    message: format!(
+                        "holds campaign `{}` (hash {}), not `{}` as now written (hash {}): \
+                         the campaign or its mission changed; run into a fresh --out",
+                        old.campaign, old.campaign_hash, meta.campaign, meta.campaign_hash
+                    ),
+                });
+            }
+            if old.shard != meta.shard {
+                return Err(EvalError::Mismatch {
+                    dir: out_dir.to_path_buf(),
+                    message: format!(
+                        "was run as shard {}, not {}: resume with the same --shard",
+                        old.shard.map_or("(none)".into(), |s| s.to_string()),
+                        meta.shard.map_or("(none)".into(), |s| s.to_string())
+                    ),
+                });
+            }
+            done = read_trials(&trials_path, true)?;
+        }
+    }
+    std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
+    write_meta(out_dir, &meta)?;
+
+    let all: Vec<TrialId> = (0..points.len())
+        .flat_map(|point| (0..trials).map(move |index| TrialId { point, index }))
+        .enumerate()
+        .filter(|(k, _)| options.shard.is_none_or(|s| *k as u64 % s.count == s.index))
+        .map(|(_, id)| id)
+        .collect();
+    let planned: BTreeSet<TrialId> = all.iter().copied().collect();
+    // Records of trials outside this plan (a larger --trials earlier) are kept in the file
+    // but not counted here.
+    done.retain(|r| {
+        planned.contains(&TrialId {
+            point: r.point,
+            index: r.index,
+        })
+    });
+    let done = sorted_unique(done);
+    let finished: BTreeSet<TrialId> = done
+        .iter()
+        .map(|r| TrialId {
+            point: r.point,
+            index: r.index,
+        })
+        .collect();
+    let todo: Vec<TrialId> = all
+        .into_iter()
+        .filter(|id| !finished.contains(id))
+        .collect();
+
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&trials_path)
+        .map_err(io_err(&trials_path))?;
+    let state = Mutex::new(Writer {
+        file,
+        progress: CampaignProgress {
+            done: done.len(),
+            total: planned.len(),
+            successes: done.iter().filter(|r| r.success()).count(),
+            resumed: done.len(),
+        },
+        records: done,
+    });
+    let keep_runs = options.keep_runs.then(|| out_dir.join("runs"));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.jobs)
+        .build()
+        .map_err(|e| EvalError::Pool {
+            jobs: options.jobs,
+            message: e.to_string(),
+        })?;
+    let result = pool.install(|| {
+        use rayon::prelude::*;
+        todo.par_iter().try_for_each(|id| {
+            let record = run_trial(campaign, &points, *id, keep_runs.as_deref())?;
+            let mut w = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            w.append(&record, &trials_path)?;
+            progress(&w.progress);
+            Ok::<(), EvalError>(())
+        })
+    });
+    let w = state
+        .into_inner()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    result?;
+    let records = sorted_unique(w.records);
+    let summary = write_reports(out_dir, campaign, &records)?;
+    Ok(CampaignOutcome {
+        records,
+        summary,
+        ran: todo.len(),
+    })
+}
+
+/// The single writer of `trials.jsonl`.
+struct Writer {
+    file: std::fs::File,
+    progress: CampaignProgress,
+    records: Vec<TrialRecord>,
+}
+
+impl Writer {
+    fn append(&mut self, record: &TrialRecord, path: &Path) -> Result<(), EvalError> {
+        let mut line = serde_json::to_string(record).map_err(|e| EvalError::BadFile {
+            path: path.to_path_buf(),
+            line: 0,
+            message: format!("cannot encode a trial record: {e}"),
+        })?;
+        line.push('\n');
+        // One write of the whole line, then a flush: a kill leaves at most one partial line.
+        self.file
+            .write_all(line.as_bytes())
+            .and_then(|()| self.file.flush())
+            .map_err(io_err(path))?;
+        self.progress.done += 1;
+        self.progress.successes += usize::from(record.success());
+        self.records.push(record.clone());
+        Ok(())
+    }
+}
+
+/// Merges the outputs of shards (or any runs) of one campaign into `out_dir`: their trial
+/// records, deduplicated and sorted, into one `trials.jsonl`, and the reports.
+///
+/// # Errors
+/// [`EvalError::Mismatch`] when the outputs come from different campaigns or trial counts,
+/// or the campaign file no longer matches them; I/O and report errors.
+pub fn merge_outputs(
+    dirs: &[PathBuf],
+    out_dir: &Path,
+    campaign_file: Option<&Path>,
+) -> Result<CampaignOutcome, EvalError> {
+    let mut metas = Vec::new();
+    for d in dirs {
+        metas.push((d, read_meta(d)?));
+    }
+    let Some((first_dir, first)) = metas.first().cloned() else {
+        return Err(EvalError::Mismatch {
+            dir: out_dir.to_path_buf(),
+            message: "no output directories to merge".into(),
+        });
+    };
+    for (d, m) in &metas[1..] {
+        if m.campaign_hash != first.campaign_hash || m.trials != first.trials {
+            return Err(EvalError::Mismatch {
+                dir: (*d).clone(),
+                message: format!(
+                    "holds campaign `{}` (hash {}, {} trials per point), but {} holds `{}` \
+                     (hash {}, {} trials per point): only outputs of the same campaign merge",
+                    m.campaign,
+                    m.campaign_hash,
+                    m.trials,
+                    first_dir.display(),
+                    first.campaign,
+                    first.campaign_hash,
+                    first.trials
+                ),
+            });
+        }
+    }
+    let file = campaign_file.map_or_else(|| first.campaign_file.clone(), Path::to_path_buf);
+    let campaign = Campaign::load(&file)?;
+    if campaign.hash() != first.campaign_hash {
+        return Err(EvalError::Mismatch {
+            dir: first_dir.clone(),
+            message: format!(
+                "was made by a different version of {} (hash {}, now {}): merge with the \
+                 campaign file that made it (--campaign)",
+                file.display(),
+                first.campaign_hash,
+                campaign.hash()
+            ),
+        });
+    }
+    let mut records = Vec::new();
+    for d in dirs {
+        records.extend(read_trials(&d.join(TRIALS_FILE), false)?);
+    }
+    let records = sorted_unique(records);
+    std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
+    write_meta(
+        out_dir,
+        &Meta {
+            shard: None,
+            ..first.clone()
+        },
+    )?;
+    let trials_path = out_dir.join(TRIALS_FILE);
+    let mut text = String::new();
+    for r in &records {
+        text.push_str(&serde_json::to_string(r).unwrap_or_default());
+        text.push('\n');
+    }
+    std::fs::write(&trials_path, text).map_err(io_err(&trials_path))?;
+    let summary = write_reports(out_dir, &campaign, &records)?;
+    Ok(CampaignOutcome {
+        records,
+        summary,
+        ran: 0,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_parse_and_reject_bad_forms() {
+        assert_eq!(
+            "1/4".parse::<Shard>(),
+            Ok(Shard { index: 1, count: 4 })
+        );
+        assert!("4/4".parse::<Shard>().unwrap_err().contains("counts from 0"));
+        assert!("0/0".parse::<Shard>().is_err());
+        assert!("x".parse::<Shard>().unwrap_err().contains("K/N"));
+    }
+
+    fn record(point: usize, index: u64) -> TrialRecord {
+        TrialRecord {
+            point,
+            index,
+            seed: index,
+            parameters: BTreeMap::new(),
+            outcome: "success".into(),
+            failure_reason: None,
+            failure_detail: None,
+            duration_s: 1.5 + index as f64,
+            steps: vec![],
+            metrics: TrialMetrics {
+                mpc_solves: 1,
+                mpc_fallbacks: 0,
+                collisions: 0,
+            },
+        }
+    }
+
+    #[test]
+    fn a_cut_off_last_line_is_dropped_and_repaired() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(TRIALS_FILE);
+        let a = serde_json::to_string(&record(0, 0)).unwrap();
+        let b = serde_json::to_string(&record(0, 1)).unwrap();
+        std::fs::write(&path, format!("{a}\n{}", &b[..b.len() / 2])).unwrap();
+        let read = read_trials(&path, true).unwrap();
+        assert_eq!(read, vec![record(0, 0)]);
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), format!("{a}\n"));
+        // A bad line in the middle is an error naming it.
+        std::fs::write(&path, format!("{a}\nnot json\n{b}\n")).unwrap();
+        let e = read_trials(&path, true).unwrap_err().to_string();
+        assert!(e.contains(":2:"), "{e}");
+    }
+}
