@@ -2,6 +2,7 @@
 
 mod allocation;
 mod cli;
+mod eval;
 mod kinematics;
 mod mission;
 mod missions_corpus;

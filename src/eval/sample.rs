@@ -271,4 +271,116 @@ mod tests {
         .unwrap_err();
         assert_eq!(e.field, "choice.weights");
     }
+
+    /// Sample mean and variance of `n` draws.
+    fn moments(d: &Distribution, n: usize) -> (f64, f64) {
+        let mut rng = parameter_rng(trial_seed(11, 0));
+        let xs: Vec<f64> = (0..n)
+            .map(|_| d.sample(&mut rng).as_f64().unwrap())
+            .collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        (mean, var)
+    }
+
+    /// Within 5 standard errors: the mean's is `sqrt(var / n)`, the variance's about
+    /// `var sqrt(2 / n)` (the normal case; looser distributions get their own factor).
+    fn close(got: f64, want: f64, se: f64, what: &str) {
+        assert!((got - want).abs() < 5.0 * se, "{what}: {got} vs {want} (se {se})");
+    }
+
+    #[test]
+    fn uniform_moments_match_the_analytic_ones() {
+        let n = 40_000;
+        let (a, b) = (-1.0, 3.0);
+        let (mean, var) = moments(&Distribution::Uniform { low: a, high: b }, n);
+        let v = (b - a) * (b - a) / 12.0;
+        close(mean, (a + b) / 2.0, (v / n as f64).sqrt(), "mean");
+        // Var of the sample variance of a uniform: (mu4 - v^2) / n with mu4 = (b-a)^4 / 80.
+        let mu4 = (b - a).powi(4) / 80.0;
+        close(var, v, ((mu4 - v * v) / n as f64).sqrt(), "variance");
+    }
+
+    #[test]
+    fn normal_moments_match_the_analytic_ones() {
+        let n = 40_000;
+        let d = Distribution::Normal {
+            mean: 2.0,
+            sd: 0.5,
+            min: None,
+            max: None,
+        };
+        let (mean, var) = moments(&d, n);
+        close(mean, 2.0, (0.25 / n as f64).sqrt(), "mean");
+        close(var, 0.25, 0.25 * (2.0 / n as f64).sqrt(), "variance");
+    }
+
+    #[test]
+    fn a_normal_truncated_at_its_mean_is_half_normal() {
+        // Half-normal: mean mu + sd sqrt(2/pi), variance sd^2 (1 - 2/pi).
+        let n = 40_000;
+        let (mu, sd) = (1.0, 2.0);
+        let d = Distribution::Normal {
+            mean: mu,
+            sd,
+            min: Some(mu),
+            max: None,
+        };
+        let (mean, var) = moments(&d, n);
+        let v = sd * sd * (1.0 - 2.0 / std::f64::consts::PI);
+        close(
+            mean,
+            mu + sd * (2.0 / std::f64::consts::PI).sqrt(),
+            (v / n as f64).sqrt(),
+            "mean",
+        );
+        close(var, v, 2.0 * v * (2.0 / n as f64).sqrt(), "variance");
+        let mut rng = parameter_rng(5);
+        assert!((0..1000).all(|_| d.sample(&mut rng).as_f64().unwrap() >= mu));
+    }
+
+    #[test]
+    fn choice_frequencies_match_the_weights() {
+        let n = 40_000;
+        let d = Distribution::Choice {
+            values: vec![Value::from("a"), Value::from("b"), Value::from("c")],
+            weights: Some(vec![1.0, 0.0, 3.0]),
+        };
+        let mut rng = parameter_rng(9);
+        let mut counts = [0usize; 3];
+        for _ in 0..n {
+            match d.sample(&mut rng).as_str() {
+                Some("a") => counts[0] += 1,
+                Some("b") => counts[1] += 1,
+                _ => counts[2] += 1,
+            }
+        }
+        assert_eq!(counts[1], 0, "a zero weight is never drawn");
+        let p = counts[0] as f64 / n as f64;
+        close(p, 0.25, (0.25 * 0.75 / n as f64).sqrt(), "share of a");
+        let equal = Distribution::Choice {
+            values: vec![Value::from(1), Value::from(2)],
+            weights: None,
+        };
+        let ones = (0..n)
+            .filter(|_| equal.sample(&mut rng).as_i64() == Some(1))
+            .count();
+        close(ones as f64 / n as f64, 0.5, (0.25 / n as f64).sqrt(), "equal weights");
+    }
+
+    #[test]
+    fn the_same_seed_draws_the_same_values() {
+        let d = Distribution::Normal {
+            mean: 0.0,
+            sd: 1.0,
+            min: Some(-1.0),
+            max: Some(1.0),
+        };
+        let draw = |seed| {
+            let mut rng = parameter_rng(seed);
+            (0..50).map(|_| d.sample(&mut rng)).collect::<Vec<_>>()
+        };
+        assert_eq!(draw(trial_seed(3, 7)), draw(trial_seed(3, 7)));
+        assert_ne!(draw(trial_seed(3, 7)), draw(trial_seed(3, 8)));
+    }
 }

@@ -23,7 +23,10 @@ pub fn wilson_interval(successes: u64, trials: u64, z: f64) -> [f64; 2] {
     let denom = 1.0 + z2 / n;
     let centre = (p + z2 / (2.0 * n)) / denom;
     let half = z / denom * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
-    [(centre - half).max(0.0), (centre + half).min(1.0)]
+    // At 0 or n successes one bound is exactly 0 or 1; rounding would leave 1 - 1e-16.
+    let lo = if successes == 0 { 0.0 } else { (centre - half).max(0.0) };
+    let hi = if successes >= trials { 1.0 } else { (centre + half).min(1.0) };
+    [lo, hi]
 }
 
 /// The `q` quantile of `sorted` (ascending), interpolating linearly between order statistics

@@ -1,0 +1,332 @@
+//! Campaigns (`quadboat eval`): the Wilson interval against published values, determinism
+//! across job counts, shards and resumption, parameters reaching the mission, and the errors
+//! bad campaign files give.
+
+use quadboat::eval::runner::{read_trials, trial_mission, TRIALS_FILE};
+use quadboat::eval::sample::trial_seed;
+use quadboat::eval::spec::{mission_from_value, Campaign};
+use quadboat::eval::stats::{wilson_interval, Z95};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn quadboat(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_quadboat"))
+        .args(args)
+        .output()
+        .expect("the quadboat binary runs")
+}
+
+fn corpus_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/campaigns")
+}
+
+fn short_campaign() -> PathBuf {
+    corpus_dir().join("valid-short.yaml")
+}
+
+fn ok(out: &Output) {
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "stdout: {}\nstderr: {}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Runs `quadboat eval` on the short campaign into `dir` with extra arguments.
+fn eval(dir: &Path, extra: &[&str]) -> Output {
+    let campaign = short_campaign();
+    let mut args = vec![
+        "eval",
+        campaign.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    quadboat(&args)
+}
+
+fn read(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// Newcombe (1998), "Two-sided confidence intervals for the single proportion: comparison of
+/// seven methods", Statistics in Medicine 17:857-872, Table I, method 3 (Wilson score without
+/// continuity correction), to the four decimals printed there.
+#[test]
+fn wilson_matches_newcombe_1998_table_1() {
+    let cases = [
+        (81, 263, [0.2553, 0.3662]),
+        (15, 148, [0.0624, 0.1605]),
+        (0, 20, [0.0, 0.1611]),
+        (1, 29, [0.0061, 0.1718]),
+    ];
+    for (k, n, [lo, hi]) in cases {
+        let [a, b] = wilson_interval(k, n, Z95);
+        assert!(
+            (a - lo).abs() < 5e-5 && (b - hi).abs() < 5e-5,
+            "{k}/{n}: [{a}, {b}], published [{lo}, {hi}]"
+        );
+    }
+}
+
+/// The interval's bounds are the roots in p of `(k/n - p)^2 = z^2 p (1 - p) / n` (the score
+/// test inverted); check them against that quadratic, solved independently.
+#[test]
+fn wilson_bounds_solve_the_score_equation() {
+    for (k, n) in [(7u64, 10u64), (5, 10), (1, 3), (999, 1000), (37, 80)] {
+        let (kf, nf) = (k as f64, n as f64);
+        let ph = kf / nf;
+        let z2 = Z95 * Z95;
+        // (1 + z2/n) p^2 - (2 ph + z2/n) p + ph^2 = 0
+        let (a, b, c) = (1.0 + z2 / nf, -(2.0 * ph + z2 / nf), ph * ph);
+        let disc = (b * b - 4.0 * a * c).sqrt();
+        let roots = [(-b - disc) / (2.0 * a), (-b + disc) / (2.0 * a)];
+        let got = wilson_interval(k, n, Z95);
+        for (g, r) in got.iter().zip(roots) {
+            assert!((g - r).abs() < 1e-12, "{k}/{n}: {got:?} vs {roots:?}");
+        }
+    }
+}
+
+#[test]
+fn drawn_parameters_reach_the_mission_with_degrees_converted() {
+    let campaign = Campaign::load(&short_campaign()).expect("the test campaign loads");
+    let points = campaign.sweep_points();
+    assert_eq!(points.len(), 2);
+    for index in 0..20 {
+        let seed = trial_seed(campaign.spec.seed, index);
+        let (tree, values) = trial_mission(&campaign, &points[1], seed).unwrap();
+        let spec = mission_from_value(&tree).unwrap();
+        let x = values["start_x_m"].as_f64().unwrap();
+        assert!((1.8..=2.7).contains(&x), "{x}");
+        assert_eq!(spec.start.position_m[0], x);
+        let yaw_deg = values["start_yaw_deg"].as_f64().unwrap();
+        assert!((-10.0..=10.0).contains(&yaw_deg), "{yaw_deg}");
+        assert!((spec.start.yaw_rad - yaw_deg.to_radians()).abs() < 1e-15);
+        let current = values["current_speed_mps"].as_f64().unwrap();
+        assert!(current == 0.0 || current == 0.02, "{current}");
+        assert_eq!(spec.world.environment.current.speed_mps, current);
+        assert_eq!(spec.steps[0].approach.as_ref().unwrap().speed_mps, 0.25);
+        // The same trial at the other point draws the same values (common random numbers).
+        let (_, other) = trial_mission(&campaign, &points[0], seed).unwrap();
+        assert_eq!(other["start_x_m"], values["start_x_m"]);
+        assert_eq!(other["steps[0].approach.speed_mps"].as_f64(), Some(0.1));
+    }
+}
+
+/// Summary and sorted trial records of an output directory.
+fn results(dir: &Path) -> (String, Vec<String>) {
+    let mut lines: Vec<String> = read(&dir.join(TRIALS_FILE))
+        .lines()
+        .map(str::to_string)
+        .collect();
+    lines.sort();
+    (read(&dir.join("summary.json")), lines)
+}
+
+#[test]
+fn jobs_and_shards_give_identical_summaries() {
+    let tmp = tempfile::tempdir().unwrap();
+    let one = tmp.path().join("one");
+    let two = tmp.path().join("two");
+    ok(&eval(&one, &["--jobs", "1"]));
+    ok(&eval(&two, &["--jobs", "2"]));
+    let (s1, t1) = results(&one);
+    let (s2, t2) = results(&two);
+    assert_eq!(s1, s2, "--jobs 1 and --jobs 2 differ");
+    assert_eq!(t1, t2);
+    let summary: serde_json::Value = serde_json::from_str(&s1).unwrap();
+    assert_eq!(summary["trials"], 8);
+    let successes = summary["successes"].as_u64().unwrap();
+    let from_lines = t1.iter().filter(|l| l.contains("\"outcome\":\"success\"")).count();
+    assert_eq!(successes as usize, from_lines);
+    let expected = wilson_interval(successes, 8, Z95);
+    assert_eq!(summary["ci95"][0].as_f64(), Some(expected[0]));
+    assert_eq!(summary["sweep"]["points"].as_array().unwrap().len(), 2);
+
+    let a = tmp.path().join("shard0");
+    let b = tmp.path().join("shard1");
+    ok(&eval(&a, &["--shard", "0/2", "--jobs", "1"]));
+    ok(&eval(&b, &["--shard", "1/2", "--jobs", "1"]));
+    let na = read_trials(&a.join(TRIALS_FILE), false).unwrap().len();
+    let nb = read_trials(&b.join(TRIALS_FILE), false).unwrap().len();
+    assert_eq!((na, nb), (4, 4));
+    let merged = tmp.path().join("merged");
+    ok(&quadboat(&[
+        "eval",
+        "merge",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]));
+    let (sm, tm) = results(&merged);
+    assert_eq!(s1, sm, "two shards merged differ from one run");
+    assert_eq!(t1, tm);
+}
+
+#[test]
+fn an_interrupted_campaign_resumed_equals_an_uninterrupted_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let full = tmp.path().join("full");
+    ok(&eval(&full, &["--jobs", "2"]));
+    let (s_full, t_full) = results(&full);
+
+    // Stopped after 2 of 4 trials per point, then resumed.
+    let part = tmp.path().join("part");
+    ok(&eval(&part, &["--trials", "2"]));
+    assert_eq!(read_trials(&part.join(TRIALS_FILE), false).unwrap().len(), 4);
+    let out = eval(&part, &["--resume"]);
+    ok(&out);
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("4 trials run now"),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert_eq!(results(&part), (s_full.clone(), t_full.clone()));
+
+    // Killed while writing: the last line cut in half and three trials missing.
+    let killed = tmp.path().join("killed");
+    std::fs::create_dir_all(&killed).unwrap();
+    for f in ["meta.json", TRIALS_FILE] {
+        std::fs::copy(full.join(f), killed.join(f)).unwrap();
+    }
+    let text = read(&full.join(TRIALS_FILE));
+    let lines: Vec<&str> = text.lines().collect();
+    let cut = format!("{}\n{}", lines[..4].join("\n"), &lines[4][..lines[4].len() / 2]);
+    std::fs::write(killed.join(TRIALS_FILE), cut).unwrap();
+    let out = eval(&killed, &["--resume"]);
+    ok(&out);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("4 trials run now"));
+    assert_eq!(results(&killed), (s_full, t_full));
+}
+
+#[test]
+fn an_output_is_not_overwritten_or_mixed_with_another_campaign() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("out");
+    ok(&eval(&dir, &["--trials", "1"]));
+    let before = read(&dir.join(TRIALS_FILE));
+    let out = eval(&dir, &[]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("pass --resume"), "{err}");
+    assert_eq!(read(&dir.join(TRIALS_FILE)), before, "results were touched");
+
+    // The same directory resumed under a changed campaign is refused.
+    let changed = tmp.path().join("changed.yaml");
+    let text = read(&short_campaign()).replace("seed: 3", "seed: 4");
+    std::fs::write(&changed, text).unwrap();
+    std::fs::copy(
+        corpus_dir().join("short-approach.yaml"),
+        tmp.path().join("short-approach.yaml"),
+    )
+    .unwrap();
+    let out = quadboat(&[
+        "eval",
+        changed.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--resume",
+        "--quiet",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("run into a fresh --out"), "{err}");
+
+    // Nor do outputs of two campaigns merge.
+    let other = tmp.path().join("other");
+    ok(&quadboat(&[
+        "eval",
+        changed.to_str().unwrap(),
+        "--out",
+        other.to_str().unwrap(),
+        "--trials",
+        "1",
+        "--quiet",
+    ]));
+    let out = quadboat(&[
+        "eval",
+        "merge",
+        dir.to_str().unwrap(),
+        other.to_str().unwrap(),
+        "--out",
+        tmp.path().join("m").to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("only outputs of the same campaign merge"), "{err}");
+}
+
+/// `# expect: <fragment> @ <line>` of an invalid campaign file.
+fn expectation(path: &Path) -> (String, usize) {
+    let text = read(path);
+    let first = text.lines().next().unwrap_or_default();
+    let rest = first
+        .strip_prefix("# expect:")
+        .unwrap_or_else(|| panic!("{}: no `# expect:` header", path.display()));
+    let (fragment, line) = rest.rsplit_once(" @ ").expect("` @ <line>` in the header");
+    (fragment.trim().to_string(), line.trim().parse().expect("a line number"))
+}
+
+#[test]
+fn bad_campaign_files_exit_2_naming_file_line_and_fix() {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(corpus_dir())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("invalid-")
+        })
+        .collect();
+    files.sort();
+    assert!(files.len() >= 15, "{} invalid campaign files", files.len());
+    let tmp = tempfile::tempdir().unwrap();
+    let mut failures = Vec::new();
+    for path in files {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let (fragment, line) = expectation(&path);
+        let out_dir = tmp.path().join(&name);
+        let out = quadboat(&[
+            "eval",
+            path.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        let location = format!("{name}:{line}:");
+        let mut problems = Vec::new();
+        if out.status.code() != Some(2) {
+            problems.push(format!("exit {:?}", out.status.code()));
+        }
+        if !err.contains(&location) {
+            problems.push(format!("no {location:?}"));
+        }
+        if !err.contains(&fragment) {
+            problems.push(format!("no {fragment:?}"));
+        }
+        if out_dir.exists() {
+            problems.push("wrote an output directory".into());
+        }
+        if !problems.is_empty() {
+            failures.push(format!("{name}: {}\n  {err}", problems.join(", ")));
+        }
+    }
+    assert!(failures.is_empty(), "\n{}", failures.join("\n"));
+}
+
+#[test]
+fn bad_shard_and_resume_arguments_exit_2() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = eval(&tmp.path().join("x"), &["--shard", "2/2"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("counts from 0"));
+    let out = quadboat(&["eval", short_campaign().to_str().unwrap(), "--resume"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--resume needs the --out"));
+}
