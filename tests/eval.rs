@@ -141,7 +141,10 @@ fn jobs_and_shards_give_identical_summaries() {
     let summary: serde_json::Value = serde_json::from_str(&s1).unwrap();
     assert_eq!(summary["trials"], 8);
     let successes = summary["successes"].as_u64().unwrap();
-    let from_lines = t1.iter().filter(|l| l.contains("\"outcome\":\"success\"")).count();
+    let from_lines = t1
+        .iter()
+        .filter(|l| l.contains("\"outcome\":\"success\""))
+        .count();
     assert_eq!(successes as usize, from_lines);
     let expected = wilson_interval(successes, 8, Z95);
     assert_eq!(summary["ci95"][0].as_f64(), Some(expected[0]));
@@ -178,7 +181,10 @@ fn an_interrupted_campaign_resumed_equals_an_uninterrupted_one() {
     // Stopped after 2 of 4 trials per point, then resumed.
     let part = tmp.path().join("part");
     ok(&eval(&part, &["--trials", "2"]));
-    assert_eq!(read_trials(&part.join(TRIALS_FILE), false).unwrap().len(), 4);
+    assert_eq!(
+        read_trials(&part.join(TRIALS_FILE), false).unwrap().len(),
+        4
+    );
     let out = eval(&part, &["--resume"]);
     ok(&out);
     assert!(
@@ -196,7 +202,11 @@ fn an_interrupted_campaign_resumed_equals_an_uninterrupted_one() {
     }
     let text = read(&full.join(TRIALS_FILE));
     let lines: Vec<&str> = text.lines().collect();
-    let cut = format!("{}\n{}", lines[..4].join("\n"), &lines[4][..lines[4].len() / 2]);
+    let cut = format!(
+        "{}\n{}",
+        lines[..4].join("\n"),
+        &lines[4][..lines[4].len() / 2]
+    );
     std::fs::write(killed.join(TRIALS_FILE), cut).unwrap();
     let out = eval(&killed, &["--resume"]);
     ok(&out);
@@ -258,7 +268,10 @@ fn an_output_is_not_overwritten_or_mixed_with_another_campaign() {
     ]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("only outputs of the same campaign merge"), "{err}");
+    assert!(
+        err.contains("only outputs of the same campaign merge"),
+        "{err}"
+    );
 }
 
 /// `# expect: <fragment> @ <line>` of an invalid campaign file.
@@ -269,7 +282,10 @@ fn expectation(path: &Path) -> (String, usize) {
         .strip_prefix("# expect:")
         .unwrap_or_else(|| panic!("{}: no `# expect:` header", path.display()));
     let (fragment, line) = rest.rsplit_once(" @ ").expect("` @ <line>` in the header");
-    (fragment.trim().to_string(), line.trim().parse().expect("a line number"))
+    (
+        fragment.trim().to_string(),
+        line.trim().parse().expect("a line number"),
+    )
 }
 
 #[test]

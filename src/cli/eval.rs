@@ -230,7 +230,10 @@ impl MergeArgs {
     /// Merges the shard outputs and prints the summary.
     pub fn execute(self) -> anyhow::Result<ExitCode> {
         let out_dir = self.out.clone().unwrap_or_else(|| {
-            let first = self.dirs[0].to_string_lossy().trim_end_matches('/').to_string();
+            let first = self.dirs[0]
+                .to_string_lossy()
+                .trim_end_matches('/')
+                .to_string();
             PathBuf::from(format!("{first}-merged"))
         });
         let outcome = merge_outputs(&self.dirs, &out_dir, self.campaign.as_deref())

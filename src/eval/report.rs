@@ -4,7 +4,7 @@
 //! against the swept parameter with its interval band, the completion-time histogram, the
 //! failure causes) as PNG and SVG.
 
-use crate::eval::runner::TrialRecord;
+use crate::eval::runner::{TrialRecord, NOT_RUN};
 use crate::eval::spec::Campaign;
 use crate::eval::stats::{wilson_interval, TimeStats, Z95};
 use crate::telemetry::plot::{
@@ -38,7 +38,7 @@ pub enum ReportError {
 pub struct StepTimes {
     /// Step name.
     pub name: String,
-    /// Trials that reached the step.
+    /// Trials that ran the step.
     pub trials: u64,
     /// Trials in which it failed.
     pub failures: u64,
@@ -61,7 +61,7 @@ pub struct TrialStats {
     pub completion_time_s: Option<TimeStats>,
     /// Failed trials by failure reason.
     pub failures: BTreeMap<String, u64>,
-    /// Failed trials by the step that failed last.
+    /// Failed trials by the step that ended them (the first failed step in mission order).
     pub failed_steps: BTreeMap<String, u64>,
     /// Per-step times, in mission order.
     pub steps: Vec<StepTimes>,
@@ -83,7 +83,9 @@ impl TrialStats {
         for r in records.iter().filter(|r| !r.success()) {
             let reason = r.failure_reason.clone().unwrap_or_else(|| "unknown".into());
             *failures.entry(reason).or_insert(0) += 1;
-            if let Some(s) = r.steps.iter().rev().find(|s| s.outcome == "failure") {
+            // The first failed step in mission order: with retries, a later step's failed
+            // run sent the mission back to it, and it ended the mission.
+            if let Some(s) = r.steps.iter().find(|s| s.outcome == "failure") {
                 *failed_steps.entry(s.name.clone()).or_insert(0) += 1;
             }
         }
@@ -100,7 +102,11 @@ impl TrialStats {
             .map(|name| {
                 let runs: Vec<_> = records
                     .iter()
-                    .filter_map(|r| r.steps.iter().find(|s| s.name == name))
+                    .filter_map(|r| {
+                        r.steps
+                            .iter()
+                            .find(|s| s.name == name && s.outcome != NOT_RUN)
+                    })
                     .collect();
                 let durations: Vec<f64> = runs.iter().map(|s| s.duration_s).collect();
                 StepTimes {
@@ -243,7 +249,10 @@ pub fn write_reports(
             PlotSize::default(),
             &Histogram { samples: times },
         )?;
-        plots.push(("Completion time of the successful trials", "completion_time"));
+        plots.push((
+            "Completion time of the successful trials",
+            "completion_time",
+        ));
     }
     if !summary.overall.failures.is_empty() {
         let bars = Bars {
@@ -307,7 +316,11 @@ fn markdown(s: &CampaignSummary, plots: &[(&str, &str)]) -> String {
     );
     if let Some(sweep) = &s.sweep {
         let _ = writeln!(md, "## Per sweep point\n");
-        let head: String = sweep.parameters.iter().map(|p| format!("| `{p}` ")).collect();
+        let head: String = sweep
+            .parameters
+            .iter()
+            .map(|p| format!("| `{p}` "))
+            .collect();
         let _ = writeln!(
             md,
             "{head}| trials | successes | success rate | 95 % CI | mean time s | median s | p90 s |"
@@ -321,7 +334,12 @@ fn markdown(s: &CampaignSummary, plots: &[(&str, &str)]) -> String {
             let vals: String = sweep
                 .parameters
                 .iter()
-                .map(|k| format!("| {} ", p.values.get(k).map_or(String::new(), |v| v.to_string())))
+                .map(|k| {
+                    format!(
+                        "| {} ",
+                        p.values.get(k).map_or(String::new(), |v| v.to_string())
+                    )
+                })
                 .collect();
             let [mean, median, p90] = times(p.stats.completion_time_s);
             let _ = writeln!(
@@ -460,7 +478,10 @@ impl Figure for SuccessCurve {
                 .draw_series(std::iter::once(Polygon::new(band, color.mix(0.2))))
                 .map_err(text)?;
             chart
-                .draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 4, color.filled())))
+                .draw_series(
+                    pts.iter()
+                        .map(|p| Circle::new((p.0, p.1), 4, color.filled())),
+                )
                 .map_err(text)?;
             let series = chart
                 .draw_series(LineSeries::new(
@@ -506,7 +527,11 @@ impl Figure for Histogram {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         root.fill(&WHITE).map_err(text)?;
         let lo = self.samples.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = self.samples.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let hi = self
+            .samples
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
         let (x0, x1) = padded(lo, hi);
         let bins = ((self.samples.len() as f64).sqrt().ceil() as usize).clamp(5, 40);
         let width = (x1 - x0) / bins as f64;
@@ -601,5 +626,100 @@ impl Figure for Bars {
             }))
             .map_err(text)?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eval::runner::{TrialMetrics, TrialStep};
+
+    fn step(name: &str, outcome: &str, duration_s: f64) -> TrialStep {
+        TrialStep {
+            name: name.into(),
+            outcome: outcome.into(),
+            duration_s,
+            retries: 0,
+        }
+    }
+
+    fn trial(
+        index: u64,
+        duration_s: f64,
+        steps: Vec<TrialStep>,
+        reason: Option<&str>,
+    ) -> TrialRecord {
+        TrialRecord {
+            point: 0,
+            index,
+            seed: index,
+            parameters: BTreeMap::new(),
+            outcome: if reason.is_none() {
+                "success"
+            } else {
+                "failure"
+            }
+            .into(),
+            failure_reason: reason.map(str::to_string),
+            failure_detail: None,
+            duration_s,
+            steps,
+            metrics: TrialMetrics {
+                mpc_solves: 0,
+                mpc_fallbacks: 0,
+                collisions: 0,
+            },
+        }
+    }
+
+    #[test]
+    fn stats_count_outcomes_causes_and_steps_that_ran() {
+        let records = [
+            trial(
+                0,
+                10.0,
+                vec![step("a", "success", 4.0), step("b", "success", 6.0)],
+                None,
+            ),
+            trial(
+                1,
+                30.0,
+                vec![step("a", "success", 2.0), step("b", "success", 28.0)],
+                None,
+            ),
+            // Failed in `a` by timeout; `b` never ran.
+            trial(
+                2,
+                9.0,
+                vec![step("a", "failure", 9.0), step("b", NOT_RUN, 0.0)],
+                Some("step_timeout"),
+            ),
+            // `b` failed, sent back to `a`, which then failed: `a` ended it.
+            trial(
+                3,
+                12.0,
+                vec![step("a", "failure", 7.0), step("b", "failure", 5.0)],
+                Some("step_failed"),
+            ),
+        ];
+        let s = TrialStats::of(&records);
+        assert_eq!((s.trials, s.successes), (4, 2));
+        assert_eq!(s.success_rate, Some(0.5));
+        assert_eq!(s.ci95, wilson_interval(2, 4, Z95));
+        let t = s.completion_time_s.unwrap();
+        assert_eq!((t.mean, t.median), (20.0, 20.0));
+        assert_eq!(
+            s.failures,
+            BTreeMap::from([("step_failed".into(), 1), ("step_timeout".into(), 1)])
+        );
+        assert_eq!(s.failed_steps, BTreeMap::from([("a".into(), 2)]));
+        let names: Vec<_> = s.steps.iter().map(|x| x.name.as_str()).collect();
+        assert_eq!(names, ["a", "b"]);
+        assert_eq!((s.steps[0].trials, s.steps[0].failures), (4, 2));
+        assert_eq!((s.steps[1].trials, s.steps[1].failures), (3, 1));
+        // b's times 6, 28, 5: the median is 6.
+        assert_eq!(s.steps[1].duration_s.unwrap().median, 6.0);
+        let empty = TrialStats::of(&[]);
+        assert_eq!((empty.success_rate, empty.ci95), (None, [0.0, 1.0]));
     }
 }

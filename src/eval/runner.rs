@@ -12,7 +12,7 @@ use crate::eval::report::{write_reports, CampaignSummary, ReportError};
 use crate::eval::sample::{parameter_rng, trial_seed};
 use crate::eval::spec::{mission_from_value, resolve_alias, set_path, Campaign, CampaignError};
 use crate::mission::report::{write_report, Summary};
-use crate::mission::runner::run_mission;
+use crate::mission::runner::{run_mission, Outcome};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
@@ -23,6 +23,8 @@ use std::sync::Mutex;
 
 /// Name of the per-trial results file.
 pub const TRIALS_FILE: &str = "trials.jsonl";
+/// Outcome of a step the mission never reached.
+pub const NOT_RUN: &str = "not_run";
 /// Name of the output's description file.
 pub const META_FILE: &str = "meta.json";
 
@@ -32,7 +34,7 @@ pub const META_FILE: &str = "meta.json";
 pub struct TrialStep {
     /// Step name.
     pub name: String,
-    /// `success` or `failure` (of its last run).
+    /// `success` or `failure` (of its last run), or `not_run` when the mission ended before it.
     pub outcome: String,
     /// Time spent in it, s.
     pub duration_s: f64,
@@ -288,15 +290,14 @@ fn run_trial(
     keep_runs: Option<&Path>,
 ) -> Result<TrialRecord, EvalError> {
     let seed = trial_seed(campaign.spec.seed, id.index);
-    let fail = |parameters: &BTreeMap<String, serde_json::Value>, message: String| {
-        EvalError::Trial {
+    let fail =
+        |parameters: &BTreeMap<String, serde_json::Value>, message: String| EvalError::Trial {
             file: campaign.file.clone(),
             point: id.point,
             index: id.index,
             parameters: serde_json::to_string(parameters).unwrap_or_default(),
             message,
-        }
-    };
+        };
     let (tree, parameters) =
         trial_mission(campaign, &points[id.point], seed).map_err(|m| fail(&BTreeMap::new(), m))?;
     let spec = mission_from_value(&tree).map_err(|m| fail(&parameters, m))?;
@@ -321,7 +322,12 @@ fn run_trial(
             .iter()
             .map(|s| TrialStep {
                 name: s.name.clone(),
-                outcome: enum_name(&s.outcome),
+                // The runner marks a step it never reached as failed without a detail.
+                outcome: if s.outcome == Outcome::Success || s.detail.is_some() {
+                    enum_name(&s.outcome)
+                } else {
+                    NOT_RUN.to_string()
+                },
                 duration_s: s.duration_s,
                 retries: s.retries,
             })
@@ -536,7 +542,9 @@ pub fn run_campaign(
         use rayon::prelude::*;
         todo.par_iter().try_for_each(|id| {
             let record = run_trial(campaign, &points, *id, keep_runs.as_deref())?;
-            let mut w = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            let mut w = state
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
             w.append(&record, &trials_path)?;
             progress(&w.progress);
             Ok::<(), EvalError>(())
@@ -669,11 +677,11 @@ mod tests {
 
     #[test]
     fn shards_parse_and_reject_bad_forms() {
-        assert_eq!(
-            "1/4".parse::<Shard>(),
-            Ok(Shard { index: 1, count: 4 })
-        );
-        assert!("4/4".parse::<Shard>().unwrap_err().contains("counts from 0"));
+        assert_eq!("1/4".parse::<Shard>(), Ok(Shard { index: 1, count: 4 }));
+        assert!("4/4"
+            .parse::<Shard>()
+            .unwrap_err()
+            .contains("counts from 0"));
         assert!("0/0".parse::<Shard>().is_err());
         assert!("x".parse::<Shard>().unwrap_err().contains("K/N"));
     }

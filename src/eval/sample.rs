@@ -286,7 +286,10 @@ mod tests {
     /// Within 5 standard errors: the mean's is `sqrt(var / n)`, the variance's about
     /// `var sqrt(2 / n)` (the normal case; looser distributions get their own factor).
     fn close(got: f64, want: f64, se: f64, what: &str) {
-        assert!((got - want).abs() < 5.0 * se, "{what}: {got} vs {want} (se {se})");
+        assert!(
+            (got - want).abs() < 5.0 * se,
+            "{what}: {got} vs {want} (se {se})"
+        );
     }
 
     #[test]
@@ -365,7 +368,12 @@ mod tests {
         let ones = (0..n)
             .filter(|_| equal.sample(&mut rng).as_i64() == Some(1))
             .count();
-        close(ones as f64 / n as f64, 0.5, (0.25 / n as f64).sqrt(), "equal weights");
+        close(
+            ones as f64 / n as f64,
+            0.5,
+            (0.25 / n as f64).sqrt(),
+            "equal weights",
+        );
     }
 
     #[test]

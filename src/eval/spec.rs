@@ -322,7 +322,12 @@ impl ParameterSpec {
                 format!(
                     "both `{}` and `{}`",
                     found[0].0,
-                    found.iter().skip(1).map(|f| f.0).collect::<Vec<_>>().join("`, `")
+                    found
+                        .iter()
+                        .skip(1)
+                        .map(|f| f.0)
+                        .collect::<Vec<_>>()
+                        .join("`, `")
                 ),
                 "exactly one distribution key per parameter",
             )),
@@ -354,10 +359,8 @@ fn parse_path(path: &str) -> Result<Vec<Segment>, String> {
             Some(i) => (&part[..i], &part[i..]),
             None => (part, ""),
         };
-        let valid_key = !name.is_empty()
-            && name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_');
+        let valid_key =
+            !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
         if !valid_key {
             return Err(format!(
                 "`{part}` is not a field name: write a dotted path such as \
@@ -410,7 +413,9 @@ pub fn set_path(root: &mut Value, path: &str, value: Value) -> Result<(), String
                 };
                 let len = items.len();
                 items.get_mut(*i).ok_or_else(|| {
-                    format!("`{walked}` has {len} items, so [{i}] is past its end (items count from 0)")
+                    format!(
+                        "`{walked}` has {len} items, so [{i}] is past its end (items count from 0)"
+                    )
                 })?
             }
         };
@@ -584,7 +589,13 @@ impl Campaign {
                 )
             })
         };
-        for (k, (p, d)) in self.spec.parameters.iter().zip(&self.distributions).enumerate() {
+        for (k, (p, d)) in self
+            .spec
+            .parameters
+            .iter()
+            .zip(&self.distributions)
+            .enumerate()
+        {
             for v in d.representatives() {
                 check(&p.path, v).map_err(|m| err(format!("parameters[{k}].path"), &p.path, m))?;
             }
