@@ -346,3 +346,54 @@ fn bad_shard_and_resume_arguments_exit_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--resume needs the --out"));
 }
+
+#[test]
+fn a_draw_the_mission_rejects_stops_the_campaign_keeping_finished_trials() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        corpus_dir().join("short-approach.yaml"),
+        tmp.path().join("short-approach.yaml"),
+    )
+    .unwrap();
+    // The mean is a valid speed, so the file loads; about half the draws are negative.
+    let file = tmp.path().join("negative.yaml");
+    std::fs::write(
+        &file,
+        "name: negative\nmission: short-approach.yaml\ntrials: 6\nseed: 1\nparameters:\n  \
+         - path: current_speed_mps\n    normal: {mean: 0.001, sd: 0.05}\n",
+    )
+    .unwrap();
+    let dir = tmp.path().join("out");
+    let out = quadboat(&[
+        "eval",
+        file.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--jobs",
+        "1",
+        "--quiet",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    for needle in [
+        "negative.yaml",
+        "trial ",
+        "current_speed_mps",
+        "`min`/`max`",
+    ] {
+        assert!(err.contains(needle), "no {needle:?} in {err}");
+    }
+    // Trials before the rejected one are in the file, each with a valid (>= 0) draw.
+    let kept = read_trials(&dir.join(TRIALS_FILE), false).unwrap();
+    for r in &kept {
+        assert!(r.parameters["current_speed_mps"].as_f64().unwrap() >= 0.0);
+    }
+    let first_bad = (0..6u64)
+        .find(|&i| {
+            let c = Campaign::load(&file).unwrap();
+            let (tree, _) = trial_mission(&c, &[], trial_seed(1, i)).unwrap();
+            mission_from_value(&tree).is_err()
+        })
+        .expect("a negative draw among six");
+    assert_eq!(kept.len() as u64, first_bad, "jobs 1 runs trials in order");
+}

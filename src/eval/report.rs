@@ -396,12 +396,15 @@ fn markdown(s: &CampaignSummary, plots: &[(&str, &str)]) -> String {
     md
 }
 
+/// `(x, rate, lo, hi)` of one sweep point.
+type CurvePoint = (f64, f64, f64, f64);
+
 /// Success rate with its Wilson band against the first swept parameter; one curve per value
 /// of the second. Grid values that are not numbers are placed at their index.
 struct SuccessCurve {
     x_label: String,
-    /// `(label, [(x, rate, lo, hi)])`.
-    curves: Vec<(String, Vec<(f64, f64, f64, f64)>)>,
+    /// `(label, points)`.
+    curves: Vec<(String, Vec<CurvePoint>)>,
 }
 
 impl SuccessCurve {

@@ -300,7 +300,15 @@ fn run_trial(
         };
     let (tree, parameters) =
         trial_mission(campaign, &points[id.point], seed).map_err(|m| fail(&BTreeMap::new(), m))?;
-    let spec = mission_from_value(&tree).map_err(|m| fail(&parameters, m))?;
+    let spec = mission_from_value(&tree).map_err(|m| {
+        fail(
+            &parameters,
+            format!(
+                "the mission rejects the drawn values: {m}; keep the draws inside the \
+                 field's range (truncate a normal with `min`/`max`, or narrow the bounds)"
+            ),
+        )
+    })?;
     let out = run_mission(&spec, &campaign.mission_dir, Some(seed), |_| {})
         .map_err(|e| fail(&parameters, e.to_string()))?;
     if let Some(dir) = keep_runs {
@@ -356,17 +364,18 @@ pub fn read_trials(path: &Path, repair: bool) -> Result<Vec<TrialRecord>, EvalEr
     let complete = text.ends_with('\n');
     let lines: Vec<&str> = text.split_inclusive('\n').collect();
     for (k, line) in lines.iter().enumerate() {
-        let last = k + 1 == lines.len();
+        // Only the last line can be cut off, and only when the file lacks its final newline.
+        let whole = complete || k + 1 < lines.len();
         if line.trim().is_empty() {
             good_bytes += line.len();
             continue;
         }
         match serde_json::from_str::<TrialRecord>(line) {
-            Ok(r) if !(last && !complete) => {
+            Ok(r) if whole => {
                 records.push(r);
                 good_bytes += line.len();
             }
-            Err(e) if !(last && !complete) => {
+            Err(e) if whole => {
                 return Err(EvalError::BadFile {
                     path: path.to_path_buf(),
                     line: k + 1,
