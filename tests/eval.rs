@@ -397,3 +397,42 @@ fn a_draw_the_mission_rejects_stops_the_campaign_keeping_finished_trials() {
         .expect("a negative draw among six");
     assert_eq!(kept.len() as u64, first_bad, "jobs 1 runs trials in order");
 }
+
+#[test]
+fn keep_runs_writes_each_trials_report_and_the_campaign_report_has_its_tables_and_plots() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("out");
+    ok(&eval(&dir, &["--trials", "1", "--keep-runs"]));
+    let records = read_trials(&dir.join(TRIALS_FILE), false).unwrap();
+    assert_eq!(records.len(), 2, "one trial at each of the two points");
+    for r in &records {
+        let run = dir.join(format!("runs/p{}-t{}", r.point, r.index));
+        let s: serde_json::Value = serde_json::from_str(&read(&run.join("summary.json"))).unwrap();
+        assert_eq!(s["seed"].as_u64(), Some(r.seed));
+        assert_eq!(s["outcome"].as_str(), Some(r.outcome.as_str()));
+        assert_eq!(s["duration_s"].as_f64(), Some(r.duration_s));
+        assert!(run.join("telemetry.csv").exists());
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(&dir.join("summary.json"))).unwrap();
+    let successes = records.iter().filter(|r| r.success()).count();
+    assert_eq!(summary["successes"].as_u64(), Some(successes as u64));
+    let report = read(&dir.join("report.md"));
+    let rate = format!("{:.1} %", 50.0 * successes as f64);
+    assert!(
+        report.contains(&format!("| 2 | {successes} | {rate} |")),
+        "{report}"
+    );
+    assert!(report.contains("`steps[0].approach.speed_mps`"), "{report}");
+    for stem in ["success_rate"]
+        .into_iter()
+        .chain((successes > 0).then_some("completion_time"))
+        .chain((successes < 2).then_some("failures"))
+    {
+        for ext in ["png", "svg"] {
+            let f = dir.join(format!("{stem}.{ext}"));
+            assert!(f.exists(), "{} missing", f.display());
+        }
+        assert!(report.contains(&format!("({stem}.png)")), "{report}");
+    }
+}
