@@ -275,12 +275,11 @@ impl ParameterSpec {
     /// # Errors
     /// A [`RangeError`] when none or more than one distribution key is given.
     pub fn distribution(&self) -> Result<Distribution, RangeError> {
-        let d = self;
         let mut found = Vec::new();
-        if let Some(v) = &d.fixed {
+        if let Some(v) = &self.fixed {
             found.push(("fixed", Distribution::Fixed(v.clone())));
         }
-        if let Some(u) = d.uniform {
+        if let Some(u) = self.uniform {
             found.push((
                 "uniform",
                 Distribution::Uniform {
@@ -289,7 +288,7 @@ impl ParameterSpec {
                 },
             ));
         }
-        if let Some(n) = d.normal {
+        if let Some(n) = self.normal {
             found.push((
                 "normal",
                 Distribution::Normal {
@@ -300,7 +299,7 @@ impl ParameterSpec {
                 },
             ));
         }
-        if let Some(c) = &d.choice {
+        if let Some(c) = &self.choice {
             found.push((
                 "choice",
                 Distribution::Choice {
