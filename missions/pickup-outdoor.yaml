@@ -21,7 +21,16 @@ world:
 localization: {kind: gps, rate_hz: 10, position_noise_m: 0.02, heading_noise_deg: 1.0}
 camera:
   glare: {center_px: [420, 150], radius_px: 80, peak: 0.6}
-perception: {mode: rendered}
+perception:
+  mode: rendered
+  # The target's inertial fix combines the camera (rocked by the waves) with the 2 cm GPS fix:
+  # measurements scatter by several centimetres, and the drifting buoy barely accelerates.
+  # Filter accordingly, so that the estimated drift the pickup dead-reckons on is steady.
+  estimator:
+    position_sigma_m: 0.05
+    yaw_sigma_rad: 0.05
+    accel_psd_m2ps3: 1.0e-4
+    yaw_accel_psd_rad2ps3: 1.0e-4
 start:
   position_m: [0.0, 0.0]
   yaw_deg: 0
@@ -42,10 +51,17 @@ steps:
       tolerance_m: 0.05
       tolerance_deg: 6
       dwell_s: 16
+      # The waves swing the errors through the tolerance at their 1.5 s period while the body
+      # holds over the target on average: judge the errors low-passed over 2 s, and keep a
+      # dwell through a swing up to 1.5 times the tolerance.
+      smoothing_s: 2.0
+      exit_ratio: 1.5
       search_when_lost: {target: buoy, spacing_m: 0.25, extent_m: 1.2, drift_mps: [-0.009, 0.023]}
     timeout_s: 150
   - name: pickup
-    pickup: {target: buoy, capture_radius_m: 0.10}
+    # Once the tag passes under the body the camera no longer sees it: advance quickly, so
+    # that the dead-reckoned drift has little time to go wrong.
+    pickup: {target: buoy, capture_radius_m: 0.10, advance_speed_mps: 0.1}
     timeout_s: 60
     on_failure: {retry: {times: 2, from: settle}}
   - name: transport

@@ -226,15 +226,47 @@ fn a_pickup_miss_resettles_and_retries() {
 }
 
 #[test]
-fn outdoor_pickup_runs_to_a_named_outcome() {
-    // The outdoor scenario is hard for the current controller (see RESULTS.md): assert only
-    // that it ends within its limits with a reason, deterministically.
-    let a = run("pickup-outdoor");
-    let b = run("pickup-outdoor");
-    assert_eq!(a.outcome, b.outcome);
-    assert_eq!(a.duration_s, b.duration_s);
-    if a.outcome == Outcome::Failure {
-        assert!(a.failure_reason.is_some() && a.failure_detail.is_some());
+fn outdoor_pickup_rescues_the_target_in_wind_waves_and_glare() {
+    // The full campaign (RESULTS.md) succeeds on 8 of 10 seeds; these three succeed at the
+    // first capture attempt. Without the smoothed settle criterion none of them settles.
+    let spec = MissionSpec::load(&missions_dir().join("pickup-outdoor.yaml")).unwrap();
+    for seed in [1, 2, 3] {
+        let out = run_mission(&spec, missions_dir(), Some(seed), |_| {}).unwrap();
+        assert_eq!(
+            out.outcome,
+            Outcome::Success,
+            "seed {seed}: {:?}",
+            out.failure_detail
+        );
+        let captured = out.events.iter().filter(|e| e.kind == "captured").count();
+        assert_eq!(captured, 1, "seed {seed}");
+        // The settle step really ended on the dwell, not earlier: at least 16 s.
+        let settle = out.steps.iter().find(|s| s.name == "settle").unwrap();
+        assert!(
+            settle.duration_s >= 16.0,
+            "seed {seed}: {}",
+            settle.duration_s
+        );
+        assert!(
+            out.duration_s < 132.0 * 2.0,
+            "seed {seed}: {}",
+            out.duration_s
+        );
+        // Delivered: the run ends with the vehicle at the shore zone (x = 6 m +- 0.5 m).
+        let last = out.rows.last().unwrap();
+        assert!((last.pose[0] - 6.0).abs() < 0.6, "{:?}", last.pose);
     }
-    assert!(a.duration_s <= 400.0 + 0.1);
+    // The same mission judged on the raw errors never settles: the wave swing keeps them
+    // crossing the tolerance (checked on the fast model perception, seed 1).
+    let raw = spec_from("pickup-outdoor", |s| {
+        s.perception.mode = quadboat::mission::vision::PerceptionMode::Model;
+        if let Some(st) = s.steps[2].settle.as_mut() {
+            st.smoothing_s = 0.0;
+            st.exit_ratio = 1.0;
+        }
+    });
+    let out = run_mission(&raw, missions_dir(), Some(1), |_| {}).unwrap();
+    assert_eq!(out.outcome, Outcome::Failure);
+    let settle = out.steps.iter().find(|s| s.name == "settle").unwrap();
+    assert_eq!(settle.outcome, Outcome::Failure, "{:?}", out.failure_detail);
 }

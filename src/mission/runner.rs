@@ -1274,7 +1274,8 @@ pub fn run_mission(
                 Contact::Target(i) => format!("target {i}"),
             };
             let detail = format!("{:?} hit {what}", c.collision.part);
-            // Bumping a floating target pushes it aside; it is recorded, not fatal. Walls and
+            // Bumping a floating target is recorded, not fatal (the simulated target keeps its
+            // drift: the hull does not push it). Walls and
             // obstacles end the mission when `limits.abort_on_collision` is set.
             let bump = matches!(c.collision.contact, Contact::Target(_));
             let kind = if bump { "target_bumped" } else { "collision" };

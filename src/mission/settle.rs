@@ -3,6 +3,11 @@
 //! servoing, so the same rule runs in the closed-loop simulator and open loop on recorded
 //! camera errors. It depends on nothing but the step's [`SettleSpec`] and the errors fed in.
 //!
+//! The criterion can smooth the errors first (a first-order low-pass, `smoothing_s`): in
+//! waves the camera and hull rock at the wave period and the instantaneous errors swing
+//! through the tolerance while the body sits over the target on average. Hysteresis
+//! (`exit_ratio`) keeps a dwell going through a brief excursion just past the tolerance.
+//!
 //! Time is quantised to whole nanoseconds (like [`SimTime`]) so that the dwell comparison is
 //! exact: an error held for exactly the dwell time settles on that sample.
 
@@ -48,16 +53,22 @@ pub enum SettleState {
     Settled,
 }
 
-/// Decides when a settle step has settled: the body errors, less the wanted offset, stay within
-/// `tolerance_m` on each axis and `tolerance_rad` in heading, without a gap in tracking, for
-/// `dwell_s`. Feed it samples in time order with [`SettleMonitor::update`].
+/// Decides when a settle step has settled: the body errors, less the wanted offset (and
+/// low-passed with time constant `smoothing_s`), stay within `tolerance_m` on each axis and
+/// `tolerance_rad` in heading, without a gap in tracking, for `dwell_s`; once inside, within
+/// `exit_ratio` times the tolerances. Feed it samples in time order with
+/// [`SettleMonitor::update`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct SettleMonitor {
     offset_m: [f64; 2],
     tolerance_m: f64,
     tolerance_rad: f64,
     dwell_ns: u64,
+    smoothing_s: f64,
+    exit_ratio: f64,
     inside_since: Option<SimTime>,
+    /// The smoothed offset errors and the time of the last sample.
+    smoothed: Option<([f64; 3], SimTime)>,
 }
 
 impl SettleMonitor {
@@ -69,7 +80,10 @@ impl SettleMonitor {
             tolerance_rad: spec.tolerance_rad,
             // A zero dwell still needs one nanosecond, as a step's timers do.
             dwell_ns: SimTime::from_secs_f64(spec.dwell_s).0.max(1),
+            smoothing_s: spec.smoothing_s.max(0.0),
+            exit_ratio: spec.exit_ratio.max(1.0),
             inside_since: None,
+            smoothed: None,
         }
     }
 
@@ -84,10 +98,19 @@ impl SettleMonitor {
 
     /// True when `e` is within the tolerances around the offset.
     pub fn within(&self, e: &BodyError) -> bool {
-        let [x, y, yaw] = self.offset_error(e);
-        x.abs() <= self.tolerance_m
-            && y.abs() <= self.tolerance_m
-            && yaw.abs() <= self.tolerance_rad
+        self.within_scaled(&self.offset_error(e), 1.0)
+    }
+
+    /// True when offset errors `[x_m, y_m, yaw_rad]` are within `scale` times the tolerances.
+    fn within_scaled(&self, e: &[f64; 3], scale: f64) -> bool {
+        let tol_m = self.tolerance_m * scale;
+        e[0].abs() <= tol_m && e[1].abs() <= tol_m && e[2].abs() <= self.tolerance_rad * scale
+    }
+
+    /// The smoothed offset errors `[x_m, y_m, yaw_rad]` after the last tracked sample (`None`
+    /// before one, or after the target was lost).
+    pub fn smoothed_error(&self) -> Option<[f64; 3]> {
+        self.smoothed.map(|(e, _)| e)
     }
 
     /// One sample at time `t_s` (s since the run's start, non-decreasing; negative counts as
@@ -97,9 +120,25 @@ impl SettleMonitor {
         let now = SimTime::from_secs_f64(t_s);
         if !detected {
             self.inside_since = None;
+            self.smoothed = None;
             return SettleState::NotDetected;
         }
-        if !self.within(&body_error) {
+        let raw = self.offset_error(&body_error);
+        let e = match self.smoothed {
+            Some((prev, at)) if self.smoothing_s > 0.0 => {
+                let dt_s = SimTime(now.0.saturating_sub(at.0)).as_secs_f64();
+                let alpha = 1.0 - (-dt_s / self.smoothing_s).exp();
+                [0, 1, 2].map(|i| prev[i] + alpha * (raw[i] - prev[i]))
+            }
+            _ => raw,
+        };
+        self.smoothed = Some((e, now));
+        let scale = if self.inside_since.is_some() {
+            self.exit_ratio
+        } else {
+            1.0
+        };
+        if !self.within_scaled(&e, scale) {
             self.inside_since = None;
             return SettleState::Outside;
         }
@@ -117,6 +156,7 @@ impl SettleMonitor {
     /// Forgets the time spent inside (a retry re-settles from scratch).
     pub fn reset(&mut self) {
         self.inside_since = None;
+        self.smoothed = None;
     }
 }
 
@@ -131,6 +171,8 @@ mod tests {
             tolerance_m: tol_m,
             tolerance_rad: tol_deg.to_radians(),
             dwell_s,
+            smoothing_s: 0.0,
+            exit_ratio: 1.0,
             search_when_lost: None,
         }
     }
@@ -231,5 +273,73 @@ mod tests {
             SettleState::Holding { held_s: 0.0 }
         );
         assert_eq!(m.update(1.01, good, true), SettleState::Settled);
+    }
+
+    #[test]
+    fn smoothing_attenuates_a_wave_swing_as_a_first_order_low_pass() {
+        // x error 0.42 + A sin(w t): the low-pass settles to amplitude A / sqrt(1 + (w tau)^2).
+        let (a_m, period_s, tau_s) = (0.05, 1.5, 2.0);
+        let w = std::f64::consts::TAU / period_s;
+        let mut sp = spec(0.02, 3.0, 5.0);
+        sp.smoothing_s = tau_s;
+        let mut m = SettleMonitor::new(&sp);
+        let mut peak: f64 = 0.0;
+        let mut settled = false;
+        for k in 0..6000u64 {
+            let t_s = SimTime(k * 10_000_000).as_secs_f64();
+            let s = m.update(t_s, err(0.42 + a_m * (w * t_s).sin(), 0.0, 0.0), true);
+            if t_s > 30.0 {
+                peak = peak.max(m.smoothed_error().map_or(0.0, |e| e[0].abs()));
+                settled |= s == SettleState::Settled;
+            }
+        }
+        let expected = a_m / (1.0 + (w * tau_s).powi(2)).sqrt();
+        // The discrete filter at 100 Hz is within a percent of the continuous one.
+        assert!(
+            (peak - expected).abs() < 0.01 * expected,
+            "{peak} vs {expected}"
+        );
+        // The raw swing (0.05 m) never stays within 0.02 m; the smoothed one (0.006 m) does.
+        assert!(settled);
+        let mut raw = SettleMonitor::new(&spec(0.02, 3.0, 5.0));
+        let never = (0..6000u64).all(|k| {
+            let t_s = k as f64 * 0.01;
+            raw.update(t_s, err(0.42 + a_m * (w * t_s).sin(), 0.0, 0.0), true)
+                != SettleState::Settled
+        });
+        assert!(never);
+    }
+
+    #[test]
+    fn hysteresis_keeps_the_dwell_through_a_small_excursion() {
+        let mut sp = spec(0.02, 3.0, 2.0);
+        sp.exit_ratio = 1.5;
+        let mut m = SettleMonitor::new(&sp);
+        // Entering needs the tolerance itself: 0.025 m is outside.
+        assert_eq!(
+            m.update(0.0, err(0.445, 0.0, 0.0), true),
+            SettleState::Outside
+        );
+        assert_eq!(
+            m.update(0.5, err(0.43, 0.0, 0.0), true),
+            SettleState::Holding { held_s: 0.0 }
+        );
+        // Inside, 0.025 m (< 1.5 x 0.02) keeps the dwell, 0.031 m ends it.
+        assert_eq!(
+            m.update(1.0, err(0.445, 0.0, 4.0), true),
+            SettleState::Holding { held_s: 0.5 }
+        );
+        assert_eq!(
+            m.update(2.6, err(0.445, 0.0, 0.0), true),
+            SettleState::Settled
+        );
+        assert_eq!(
+            m.update(2.7, err(0.451, 0.0, 0.0), true),
+            SettleState::Outside
+        );
+        assert_eq!(
+            m.update(2.8, err(0.445, 0.0, 0.0), true),
+            SettleState::Outside
+        );
     }
 }

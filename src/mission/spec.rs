@@ -685,6 +685,15 @@ pub struct SettleSpec {
     /// How long the errors must stay within tolerance, s (the paper waits at least 16 s).
     #[serde(default = "default_dwell")]
     pub dwell_s: f64,
+    /// Time constant of a first-order low-pass on the errors before the tolerance check, s
+    /// (0: the errors as estimated). Waves rock the camera and the hull at their period; the
+    /// pickup needs the body over the target on average, not at every instant.
+    #[serde(default)]
+    pub smoothing_s: f64,
+    /// Hysteresis: once inside, the dwell goes on while the (smoothed) errors stay within
+    /// `exit_ratio` times the tolerances (1: no hysteresis).
+    #[serde(default = "default_exit_ratio")]
+    pub exit_ratio: f64,
     /// Search (expanding square) when the tag is lost; fail with `tag_lost` when absent.
     #[serde(default)]
     pub search_when_lost: Option<SearchSpec>,
@@ -701,6 +710,9 @@ fn default_settle_tolerance_rad() -> f64 {
 }
 fn default_dwell() -> f64 {
     16.0
+}
+fn default_exit_ratio() -> f64 {
+    1.0
 }
 
 /// A search pattern around where the step starts.
@@ -1067,6 +1079,8 @@ impl MissionSpec {
                     90.0,
                 )?;
                 check_range("settle.dwell_s", st.dwell_s, 0.0, 3600.0)?;
+                check_range("settle.smoothing_s", st.smoothing_s, 0.0, 60.0)?;
+                check_range("settle.exit_ratio", st.exit_ratio, 1.0, 10.0)?;
                 if let Some(search) = &st.search_when_lost {
                     self.check_search(search, "settle.search_when_lost")?;
                 }
