@@ -2,6 +2,10 @@
 //! and `rendered` perception (targets: at least 500x and 25x faster than real time on one
 //! core). Criterion times whole missions; the real-time factor is the mission's simulated
 //! duration over that time, printed once per mode before the measurement.
+//!
+//! Baseline in the same run: `rendered_full_frame`, the rendered camera with the tracking
+//! window and the search cadence off (every frame drawn and searched whole), as before they
+//! existed.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use quadboat::mission::runner::run_mission;
@@ -16,12 +20,17 @@ fn bench(c: &mut Criterion) {
         MissionSpec::load(&dir.join("pickup-indoor.yaml")).expect("the shipped mission loads");
     let mut g = c.benchmark_group("pickup_indoor");
     g.sample_size(10);
-    for (name, mode) in [
-        ("model", PerceptionMode::Model),
-        ("rendered", PerceptionMode::Rendered),
+    for (name, mode, tracking) in [
+        ("model", PerceptionMode::Model, true),
+        ("rendered", PerceptionMode::Rendered, true),
+        ("rendered_full_frame", PerceptionMode::Rendered, false),
     ] {
         let mut spec = base.clone();
         spec.perception.mode = mode;
+        if !tracking {
+            spec.perception.roi_tracking = false;
+            spec.perception.search_every_frames = 1;
+        }
         let start = Instant::now();
         let out = run_mission(&spec, dir, None, |_| {}).expect("the mission starts");
         let wall = start.elapsed().as_secs_f64();

@@ -144,6 +144,35 @@ fn visual_steps_settle_on_the_camera_alone() {
 }
 
 #[test]
+fn the_tracking_window_gives_the_full_frame_result() {
+    // The rendered camera servo with the tag tracked in a window around its last position,
+    // against every frame searched whole: the same settling, to the millimetre.
+    let windowed = run("visual-step-x");
+    let spec = spec_from("visual-step-x", |s| {
+        s.perception.roi_tracking = false;
+        s.perception.search_every_frames = 1;
+    });
+    let whole = run_mission(&spec, missions_dir(), None, |_| {}).unwrap();
+    assert_eq!(windowed.outcome, Outcome::Success);
+    assert_eq!(whole.outcome, Outcome::Success);
+    assert!((windowed.duration_s - whole.duration_s).abs() < 0.2);
+    let (a, b) = (windowed.settle[0].1.mae, whole.settle[0].1.mae);
+    for axis in 0..3 {
+        assert!(
+            (a[axis] - b[axis]).abs() < 1e-3,
+            "axis {axis}: {a:?} vs {b:?}"
+        );
+    }
+    let (vw, vf) = (windowed.vision, whole.vision);
+    assert_eq!(vf.roi_hits, 0);
+    assert_eq!(vf.drawn, vf.frames);
+    // Nearly every detection came from the window (the first, and any after a miss, from a
+    // whole frame).
+    assert!(vw.detections > 200, "{vw:?}");
+    assert!(vw.roi_hits as f64 >= 0.95 * vw.detections as f64, "{vw:?}");
+}
+
+#[test]
 fn indoor_pickup_rescues_the_target() {
     let out = run("pickup-indoor");
     assert_eq!(out.outcome, Outcome::Success, "{:?}", out.failure_detail);
@@ -187,6 +216,11 @@ fn a_lost_tag_triggers_a_search_then_recovery() {
         .expect("reacquired");
     assert!(lost < found);
     assert_eq!(out.outcome, Outcome::Success, "{:?}", out.failure_detail);
+    // While searching, only every third frame is drawn and searched; once found, the tag is
+    // tracked in its window.
+    let v = out.vision;
+    assert!(v.drawn < v.frames, "{v:?}");
+    assert!(v.roi_hits > 0 && v.roi_hits < v.detections, "{v:?}");
     // Without a search the same start fails with the named reason.
     let spec = spec_from("visual-step-x", |s| s.start.position_m = [2.58, 3.6]);
     let out = run_mission(&spec, missions_dir(), None, |_| {}).unwrap();

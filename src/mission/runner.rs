@@ -25,7 +25,7 @@ use crate::mission::settle::{SettleMonitor, SettleState};
 use crate::mission::spec::{
     LegPlane, MissionSpec, OnFailure, SearchPattern, SearchSpec, StepAction, StepSpec, TeleopSpec,
 };
-use crate::mission::vision::Vision;
+use crate::mission::vision::{Vision, VisionStats};
 use crate::model::{wrap_angle, LegJoints, Period, Pose2, Posture, SimTime, Twist2, VehicleParams};
 use crate::plant::{Commands, Plant, ThrusterCommand};
 use crate::sim::plant::{SimParams, SimPlant};
@@ -139,6 +139,9 @@ pub struct RunOutput {
     pub settle: Vec<(String, SettleMetrics)>,
     /// The static scene, for the top view.
     pub scene: Scene,
+    /// Frame counts of the camera pipeline of the last tracked target (zero when no step used
+    /// the camera).
+    pub vision: VisionStats,
 }
 
 /// Progress while a mission runs.
@@ -1380,6 +1383,11 @@ pub fn run_mission(
             .as_ref()
             .map_or("success".to_string(), |f| f.1.clone()),
     );
+    let vision = lp
+        .vision
+        .as_ref()
+        .map(|(_, v)| v.stats())
+        .unwrap_or_default();
     Ok(RunOutput {
         mission: spec.name.clone(),
         seed,
@@ -1407,6 +1415,7 @@ pub fn run_mission(
         leg_errors: lp.leg_errors,
         settle: settle_metrics,
         scene: scene_of(spec),
+        vision,
     })
 }
 

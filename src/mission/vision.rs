@@ -15,7 +15,7 @@ use crate::config::{check_positive, check_range, RangeError, Validate};
 use crate::control::kinematics::posture_figures;
 use crate::model::{Pose2, SimTime, VehicleParams};
 use crate::perception::apriltag::{
-    Detector, DetectorBuilder, DetectorSettings, TagDetection, TagFamily,
+    Detector, DetectorBuilder, DetectorSettings, RegionOfInterest, TagDetection, TagFamily,
 };
 use crate::perception::camera::CameraModel;
 use crate::perception::error::{target_error, CameraMount, TargetError};
@@ -102,6 +102,17 @@ pub struct PerceptionSpec {
     pub model_detection_probability: f64,
     /// The target estimator.
     pub estimator: EstimatorSettings,
+    /// Rendered mode: search a window around the tag of the previous frame first (its
+    /// corners' extent plus `roi_margin_px` on each side), and the full frame only when the
+    /// window misses it or there was no tag in the previous frame.
+    pub roi_tracking: bool,
+    /// Margin of the tracking window around the previous frame's tag, px.
+    pub roi_margin_px: f64,
+    /// Rendered mode: while the tag is not being tracked (not seen in the previous frame),
+    /// draw and search only every this many frames (1: every frame). A full-frame search of
+    /// empty water costs several times a tracked frame; at 15 Hz and 3, a tag coming into view
+    /// is found at most two frames (0.13 s) later.
+    pub search_every_frames: u32,
 }
 
 impl Default for PerceptionSpec {
@@ -112,6 +123,9 @@ impl Default for PerceptionSpec {
             model_corner_noise_px: 0.15,
             model_detection_probability: 0.98,
             estimator: EstimatorSettings::default(),
+            roi_tracking: true,
+            roi_margin_px: 48.0,
+            search_every_frames: 3,
         }
     }
 }
@@ -143,6 +157,13 @@ impl Validate for PerceptionSpec {
             self.model_detection_probability,
             0.0,
             1.0,
+        )?;
+        check_range("roi_margin_px", self.roi_margin_px, 8.0, 4096.0)?;
+        check_range(
+            "search_every_frames",
+            f64::from(self.search_every_frames),
+            1.0,
+            1000.0,
         )
     }
 }
@@ -173,6 +194,20 @@ pub struct FrameResult {
     pub error: Option<TargetError>,
 }
 
+/// Frame counts of a camera pipeline.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct VisionStats {
+    /// Camera frames due.
+    pub frames: u64,
+    /// Frames drawn and searched (the rest skipped by `search_every_frames`).
+    pub drawn: u64,
+    /// Frames in which the tag was detected.
+    pub detections: u64,
+    /// Rendered frames whose tag was found in the tracking window, without a full-frame
+    /// search.
+    pub roi_hits: u64,
+}
+
 /// The camera pipeline for one tracked tag.
 pub struct Vision {
     mode: PerceptionMode,
@@ -187,8 +222,16 @@ pub struct Vision {
     tag: TagParams,
     family: TagFamily,
     previous: Option<Isometry3<f64>>,
+    /// The tag's detection in the previous frame (rendered mode's tracking window).
+    last_detection: Option<TagDetection>,
     frames: u64,
     detections: u64,
+    /// Frames where the tracking window found the tag (no full-frame search).
+    roi_hits: u64,
+    /// Frames since the last full-frame search while not tracking.
+    since_search: u32,
+    /// Frames drawn (rendered mode) or projected (model mode).
+    drawn: u64,
 }
 
 /// `T_target_tag` of a tag lying face up on its target: the AprilTag frame has `z` into the
@@ -269,14 +312,28 @@ impl Vision {
             tag,
             family,
             previous: None,
+            last_detection: None,
             frames: 0,
             detections: 0,
+            roi_hits: 0,
+            since_search: 0,
+            drawn: 0,
         })
     }
 
     /// Frames processed and tag detections so far.
     pub fn counts(&self) -> (u64, u64) {
         (self.frames, self.detections)
+    }
+
+    /// What the camera pipeline did so far.
+    pub fn stats(&self) -> VisionStats {
+        VisionStats {
+            frames: self.frames,
+            drawn: self.drawn,
+            detections: self.detections,
+            roi_hits: self.roi_hits,
+        }
     }
 
     /// `T_cam_tag` of the tracked tag now, from the simulator's truth.
@@ -304,6 +361,18 @@ impl Vision {
     fn detect(&mut self, T_cam_tag: &Isometry3<f64>) -> Option<TagDetection> {
         match self.mode {
             PerceptionMode::Rendered => {
+                if self.last_detection.is_none() {
+                    // Not tracking: search only every `search_every_frames` frames.
+                    let due = self.since_search == 0;
+                    self.since_search =
+                        (self.since_search + 1) % self.spec.search_every_frames.max(1);
+                    if !due {
+                        return None;
+                    }
+                } else {
+                    self.since_search = 0;
+                }
+                self.drawn += 1;
                 let renderer = self.renderer.as_mut()?;
                 let frame = renderer
                     .render(&[TagInstance {
@@ -314,12 +383,49 @@ impl Vision {
                         occluder: None,
                     }])
                     .ok()?;
-                self.detector
-                    .detect(&frame.image)
-                    .into_iter()
-                    .find(|d| d.id == self.tag.id)
+                let id = self.tag.id;
+                let window = self
+                    .last_detection
+                    .take()
+                    .filter(|_| self.spec.roi_tracking)
+                    .and_then(|last| {
+                        let half_px = last
+                            .corners_px
+                            .iter()
+                            .map(|c| {
+                                (c.x - last.center_px.x)
+                                    .abs()
+                                    .max((c.y - last.center_px.y).abs())
+                            })
+                            .fold(0.0, f64::max)
+                            + self.spec.roi_margin_px;
+                        RegionOfInterest::around(
+                            last.center_px,
+                            half_px,
+                            frame.image.width(),
+                            frame.image.height(),
+                        )
+                    });
+                let in_window = window.and_then(|roi| {
+                    self.detector
+                        .detect_roi(&frame.image, &roi)
+                        .into_iter()
+                        .find(|d| d.id == id)
+                });
+                if in_window.is_some() {
+                    self.roi_hits += 1;
+                }
+                let found = in_window.or_else(|| {
+                    self.detector
+                        .detect(&frame.image)
+                        .into_iter()
+                        .find(|d| d.id == id)
+                });
+                self.last_detection = found.clone();
+                found
             }
             PerceptionMode::Model => {
+                self.drawn += 1;
                 let corners_tag = tag_corners_tag(self.tag.size_m);
                 let (w, h) = (f64::from(self.camera.width), f64::from(self.camera.height));
                 let noise = Normal::new(0.0, self.spec.model_corner_noise_px.max(1e-12)).ok()?;
