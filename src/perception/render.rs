@@ -499,7 +499,7 @@ impl Renderer {
                     return Some(orefl);
                 }
             }
-            let (cu, cv) = (u.floor() as i64, v.floor() as i64);
+            let (cu, cv) = (floor_i64(u), floor_i64(v));
             if cu < 0 || cv < 0 || cu >= tw_i || cv >= tw_i {
                 return None;
             }
@@ -513,7 +513,7 @@ impl Renderer {
             if g[0].is_nan() {
                 return None;
             }
-            let (cu, cv) = (g[0].floor() as i64, g[1].floor() as i64);
+            let (cu, cv) = (floor_i64(g[0]), floor_i64(g[1]));
             Some((cu.clamp(-1, tw_i), cv.clamp(-1, tw_i)))
         };
         let inv_n2 = 1.0 / (n * n) as f32;
@@ -589,6 +589,14 @@ fn water_texture(w: usize, h: usize, s: &RenderSettings, rng: &mut ChaCha8Rng) -
         }
     }
     out
+}
+
+/// `x.floor() as i64` (saturating, NaN to 0) without the out-of-line `floor` call that
+/// baseline x86-64 makes: truncate, then step down for negative non-integers.
+#[inline]
+fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t.saturating_sub(i64::from(x < t as f64))
 }
 
 fn add_glare(img: &mut [f32], w: usize, h: usize, g: &Glare) {
@@ -817,5 +825,32 @@ mod tests {
             r.render(&[TagInstance { id: 100_000, ..tag }]),
             Err(RenderError::UnknownId { .. })
         ));
+    }
+
+    #[test]
+    fn floor_i64_matches_the_library_floor() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            -1e-300,
+            2.999_999_999_999_999_6,
+            -7.000_000_000_000_001,
+            1e300,
+            -1e300,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            9.3e18,
+            -9.3e18,
+        ];
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        xs.extend((0..10_000).map(|_| rng.gen_range(-300.0..300.0)));
+        for x in xs {
+            assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
+        }
     }
 }
