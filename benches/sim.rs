@@ -8,39 +8,7 @@ use nalgebra::{Vector2, Vector3};
 use quadboat::model::{HydroParams, Pose2, Posture, SimTime, VehicleParams};
 use quadboat::plant::{Commands, Plant, ThrusterCommand};
 use quadboat::sim::dynamics::{Dynamics, RigidBodyState};
-use quadboat::sim::environment::{CurrentParams, EnvironmentParams, WaveParams, WindParams};
 use quadboat::sim::plant::{SimParams, SimPlant};
-use quadboat::sim::world::{Boundary, WorldParams};
-
-fn stormy() -> SimParams {
-    SimParams {
-        world: WorldParams {
-            boundary: Boundary::OpenWater,
-            ..WorldParams::default()
-        },
-        environment: EnvironmentParams {
-            current: CurrentParams {
-                speed_mps: 0.05,
-                direction_rad: 1.0,
-                variation_sigma_mps: 0.02,
-                variation_tau_s: 30.0,
-            },
-            wind: WindParams {
-                mean_speed_mps: 6.0,
-                direction_rad: -0.5,
-                gust_sigma_mps: 1.5,
-                gust_tau_s: 3.0,
-            },
-            waves: WaveParams {
-                significant_height_m: 0.15,
-                peak_period_s: 2.0,
-                ..WaveParams::default()
-            },
-            ..EnvironmentParams::default()
-        },
-        ..SimParams::default()
-    }
-}
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("sim_120s_24000_steps");
@@ -50,7 +18,7 @@ fn bench(c: &mut Criterion) {
             || {
                 let mut sim = SimPlant::new(
                     VehicleParams::default(),
-                    stormy(),
+                    SimParams::stormy_open_water(),
                     Pose2::new(0.0, 0.0, 0.0),
                     Posture::fully_actuated(),
                     7,

@@ -324,6 +324,38 @@ pub fn locate_field(text: &str, path: &str) -> Option<(usize, usize)> {
 mod tests {
     use super::*;
 
+    #[derive(Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+    struct Angles {
+        #[serde(default, rename = "yaw_deg", with = "opt_deg")]
+        yaw_rad: Option<f64>,
+        #[serde(rename = "joints_deg", with = "deg4")]
+        joints_rad: [f64; 4],
+    }
+
+    #[test]
+    fn degree_adapters_read_degrees_and_write_them_back() {
+        let a: Angles =
+            serde_yaml::from_str("yaw_deg: -30\njoints_deg: [0, -10, 90, 180]").unwrap();
+        assert_eq!(a.yaw_rad, Some(-30f64.to_radians()));
+        assert_eq!(
+            a.joints_rad,
+            [
+                0.0,
+                -10f64.to_radians(),
+                90f64.to_radians(),
+                180f64.to_radians()
+            ]
+        );
+        let text = serde_yaml::to_string(&a).unwrap();
+        assert!(text.contains("yaw_deg: -30.0"), "{text}");
+        assert!(
+            text.contains("- -10.0") && text.contains("- 180.0"),
+            "{text}"
+        );
+        let b: Angles = serde_yaml::from_str("joints_deg: [1, 2, 3, 4]").unwrap();
+        assert_eq!(b.yaw_rad, None);
+    }
+
     const DOC: &str =
         "name: x\nleg:\n  a1_m: 0.072\n  inner:\n    z_m: 3 # note\nthruster:\n  a1_m: 5\n";
 
@@ -422,5 +454,56 @@ pub mod deg {
     /// Whatever the deserializer reports (wrong type).
     pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<f64, D::Error> {
         Ok(f64::deserialize(deserializer)?.to_radians())
+    }
+}
+
+/// serde adapter for an optional angle written in degrees in YAML and held in radians in
+/// memory: use as `#[serde(default, rename = "x_deg", with = "crate::config::opt_deg")]` on a
+/// field `x_rad: Option<f64>`.
+pub mod opt_deg {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// Serializes optional radians as degrees.
+    ///
+    /// # Errors
+    /// Whatever the serializer reports.
+    pub fn serialize<S: Serializer>(value: &Option<f64>, serializer: S) -> Result<S::Ok, S::Error> {
+        match value {
+            Some(v) => serializer.serialize_some(&super::round_deg(*v)),
+            None => serializer.serialize_none(),
+        }
+    }
+
+    /// Deserializes optional degrees into radians.
+    ///
+    /// # Errors
+    /// Whatever the deserializer reports (wrong type).
+    pub fn deserialize<'de, D: Deserializer<'de>>(
+        deserializer: D,
+    ) -> Result<Option<f64>, D::Error> {
+        Ok(Option::<f64>::deserialize(deserializer)?.map(f64::to_radians))
+    }
+}
+
+/// serde adapter for four angles (one leg's joints) written in degrees in YAML and held in
+/// radians in memory: use as `#[serde(rename = "x_deg", with = "crate::config::deg4")]` on a
+/// field `x_rad: [f64; 4]`.
+pub mod deg4 {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    /// Serializes four radians as degrees.
+    ///
+    /// # Errors
+    /// Whatever the serializer reports.
+    pub fn serialize<S: Serializer>(value: &[f64; 4], serializer: S) -> Result<S::Ok, S::Error> {
+        value.map(super::round_deg).serialize(serializer)
+    }
+
+    /// Deserializes four degrees into radians.
+    ///
+    /// # Errors
+    /// Whatever the deserializer reports (wrong type or length).
+    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<[f64; 4], D::Error> {
+        Ok(<[f64; 4]>::deserialize(deserializer)?.map(f64::to_radians))
     }
 }

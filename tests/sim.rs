@@ -7,7 +7,7 @@ use quadboat::control::allocation::{Allocator, AllocatorSettings, ThrusterLayout
 use quadboat::control::kinematics::{ik_leg, posture_figures, symmetric_posture};
 use quadboat::model::{LegJoints, Pose2, Posture, SimTime, VehicleParams};
 use quadboat::plant::{Commands, Plant, ThrusterCommand};
-use quadboat::sim::environment::{CurrentParams, EnvironmentParams, WaveParams, WindParams};
+use quadboat::sim::environment::CurrentParams;
 use quadboat::sim::plant::{SimParams, SimPlant};
 use quadboat::sim::world::{
     Boundary, Contact, Obstacle, TargetParams, VehiclePart, WorldParams, Zone,
@@ -311,37 +311,12 @@ fn a_carried_target_adds_mass_and_is_delivered_on_shore() {
     assert!(sim.world().targets()[0].delivered);
 }
 
-fn stormy() -> SimParams {
-    let mut p = open_water();
-    p.environment = EnvironmentParams {
-        current: CurrentParams {
-            speed_mps: 0.05,
-            direction_rad: 1.0,
-            variation_sigma_mps: 0.02,
-            variation_tau_s: 30.0,
-        },
-        wind: WindParams {
-            mean_speed_mps: 6.0,
-            direction_rad: -0.5,
-            gust_sigma_mps: 1.5,
-            gust_tau_s: 3.0,
-        },
-        waves: WaveParams {
-            significant_height_m: 0.15,
-            peak_period_s: 2.0,
-            ..WaveParams::default()
-        },
-        ..EnvironmentParams::default()
-    };
-    p
-}
-
 #[test]
 fn same_seed_same_bits_with_every_disturbance_on() {
     let run = |seed: u64| {
         let mut sim = SimPlant::new(
             VehicleParams::default(),
-            stormy(),
+            SimParams::stormy_open_water(),
             Pose2::new(1.0, 1.0, 0.3),
             Posture::fully_actuated(),
             seed,

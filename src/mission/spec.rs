@@ -366,7 +366,7 @@ pub struct ApproachSpec {
     #[serde(default)]
     pub standoff_m: f64,
     /// Final heading, radians (YAML: `yaw_deg`); default: facing the goal from the start.
-    #[serde(default, rename = "yaw_deg", with = "opt_deg")]
+    #[serde(default, rename = "yaw_deg", with = "crate::config::opt_deg")]
     pub yaw_rad: Option<f64>,
     /// Cruise speed, m/s.
     #[serde(default = "default_approach_speed")]
@@ -391,24 +391,6 @@ fn default_tolerance_m() -> f64 {
 }
 fn default_tolerance_rad() -> f64 {
     3f64.to_radians()
-}
-
-/// serde adapter for an optional angle in degrees.
-mod opt_deg {
-    use serde::{Deserialize, Deserializer, Serializer};
-
-    pub fn serialize<S: Serializer>(value: &Option<f64>, serializer: S) -> Result<S::Ok, S::Error> {
-        match value {
-            Some(v) => serializer.serialize_some(&v.to_degrees()),
-            None => serializer.serialize_none(),
-        }
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(
-        deserializer: D,
-    ) -> Result<Option<f64>, D::Error> {
-        Ok(Option::<f64>::deserialize(deserializer)?.map(f64::to_radians))
-    }
 }
 
 /// A path shape.
@@ -607,26 +589,13 @@ pub struct LegTrackSpec {
     #[serde(
         default = "default_leg_start",
         rename = "start_joints_deg",
-        with = "deg4"
+        with = "crate::config::deg4"
     )]
     pub start_joints_rad: [f64; 4],
 }
 
 fn default_leg_start() -> [f64; 4] {
     [0.0, -10f64.to_radians(), -25f64.to_radians(), 0.0]
-}
-
-/// serde adapter for four angles in degrees.
-mod deg4 {
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
-
-    pub fn serialize<S: Serializer>(value: &[f64; 4], serializer: S) -> Result<S::Ok, S::Error> {
-        value.map(f64::to_degrees).serialize(serializer)
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<[f64; 4], D::Error> {
-        Ok(<[f64; 4]>::deserialize(deserializer)?.map(f64::to_radians))
-    }
 }
 
 /// One segment of a teleop script.

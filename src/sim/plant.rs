@@ -15,7 +15,9 @@ use crate::model::{Period, Pose2, Posture, SimTime, Twist2, VehicleParams};
 use crate::plant::{Commands, Plant, PlantError, Sensors, ThrusterCommand};
 use crate::sim::actuators::{JointServos, ThrusterBank};
 use crate::sim::dynamics::{Dynamics, RigidBodyState};
-use crate::sim::environment::{Environment, EnvironmentParams, WaveMotion};
+use crate::sim::environment::{
+    CurrentParams, Environment, EnvironmentParams, WaveMotion, WaveParams, WindParams,
+};
 use crate::sim::geometry::Obb;
 use crate::sim::sensors::{body_pose_3d, PoseFixParams, PoseSensor};
 use crate::sim::world::{Collision, VehicleFootprint, World, WorldParams};
@@ -43,6 +45,41 @@ impl Default for SimParams {
             pose_fix: PoseFixParams::default(),
             environment: EnvironmentParams::default(),
             world: WorldParams::default(),
+        }
+    }
+}
+
+impl SimParams {
+    /// Rough open water with every disturbance on: a 0.05 m/s current varying by 0.02 m/s
+    /// (30 s correlation), 6 m/s wind with 1.5 m/s gusts (3 s), 0.15 m significant waves of
+    /// 2 s peak period. The simulator's determinism tests and its benchmark use it.
+    pub fn stormy_open_water() -> Self {
+        Self {
+            world: WorldParams {
+                boundary: crate::sim::world::Boundary::OpenWater,
+                ..WorldParams::default()
+            },
+            environment: EnvironmentParams {
+                current: CurrentParams {
+                    speed_mps: 0.05,
+                    direction_rad: 1.0,
+                    variation_sigma_mps: 0.02,
+                    variation_tau_s: 30.0,
+                },
+                wind: WindParams {
+                    mean_speed_mps: 6.0,
+                    direction_rad: -0.5,
+                    gust_sigma_mps: 1.5,
+                    gust_tau_s: 3.0,
+                },
+                waves: WaveParams {
+                    significant_height_m: 0.15,
+                    peak_period_s: 2.0,
+                    ..WaveParams::default()
+                },
+                ..EnvironmentParams::default()
+            },
+            ..Self::default()
         }
     }
 }
