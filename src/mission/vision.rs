@@ -373,17 +373,19 @@ impl Vision {
                     self.since_search = 0;
                 }
                 self.drawn += 1;
-                let renderer = self.renderer.as_mut()?;
-                let frame = renderer
-                    .render(&[TagInstance {
-                        family: self.family,
-                        id: self.tag.id,
-                        size_m: self.tag.size_m,
-                        T_cam_tag: *T_cam_tag,
-                        occluder: None,
-                    }])
-                    .ok()?;
                 let id = self.tag.id;
+                let (width, height) = (self.camera.width, self.camera.height);
+                let tags = [TagInstance {
+                    family: self.family,
+                    id,
+                    size_m: self.tag.size_m,
+                    T_cam_tag: *T_cam_tag,
+                    occluder: None,
+                }];
+                // The tracking window around the previous frame's tag, its origin aligned to
+                // the detector's threshold tiles as `detect_roi` would align it.
+                let align = self.detector.roi_alignment_px();
+                let margin_px = self.spec.roi_margin_px;
                 let window = self
                     .last_detection
                     .take()
@@ -398,29 +400,41 @@ impl Vision {
                                     .max((c.y - last.center_px.y).abs())
                             })
                             .fold(0.0, f64::max)
-                            + self.spec.roi_margin_px;
-                        RegionOfInterest::around(
-                            last.center_px,
-                            half_px,
-                            frame.image.width(),
-                            frame.image.height(),
-                        )
+                            + margin_px;
+                        RegionOfInterest::around(last.center_px, half_px, width, height)
+                    })
+                    .map(|roi| {
+                        let (x0, y0) = (roi.x0 - roi.x0 % align, roi.y0 - roi.y0 % align);
+                        RegionOfInterest {
+                            x0,
+                            y0,
+                            width: roi.width + (roi.x0 - x0),
+                            height: roi.height + (roi.y0 - y0),
+                        }
                     });
-                let in_window = window.and_then(|roi| {
-                    self.detector
+                let renderer = self.renderer.as_mut()?;
+                if let Some(roi) = window {
+                    // Draw only the window; on a miss, draw the same frame whole.
+                    let checkpoint = renderer.checkpoint();
+                    let frame = renderer.render_window(&tags, &roi).ok()?;
+                    let in_window = self
+                        .detector
                         .detect_roi(&frame.image, &roi)
                         .into_iter()
-                        .find(|d| d.id == id)
-                });
-                if in_window.is_some() {
-                    self.roi_hits += 1;
+                        .find(|d| d.id == id);
+                    if in_window.is_some() {
+                        self.roi_hits += 1;
+                        self.last_detection = in_window.clone();
+                        return in_window;
+                    }
+                    renderer.restore(checkpoint);
                 }
-                let found = in_window.or_else(|| {
-                    self.detector
-                        .detect(&frame.image)
-                        .into_iter()
-                        .find(|d| d.id == id)
-                });
+                let frame = renderer.render(&tags).ok()?;
+                let found = self
+                    .detector
+                    .detect(&frame.image)
+                    .into_iter()
+                    .find(|d| d.id == id);
                 self.last_detection = found.clone();
                 found
             }

@@ -18,7 +18,7 @@
 //! `[i - 0.5, i + 0.5] x [j - 0.5, j + 0.5]`); the ground-truth corners are given in
 //! AprilTag's convention (`+0.5`), ready to compare with detections.
 
-use super::apriltag::{AprilTagError, FamilyLayout, TagFamily};
+use super::apriltag::{AprilTagError, FamilyLayout, RegionOfInterest, TagFamily};
 use super::camera::{CameraError, CameraModel};
 use super::pose::tag_corners_tag;
 use crate::config::{check_non_negative, check_positive, check_range, RangeError, Validate};
@@ -208,6 +208,16 @@ pub struct RenderedFrame {
     pub truth: Vec<TagTruth>,
 }
 
+/// A saved position of a [`Renderer`]'s noise stream ([`Renderer::checkpoint`]).
+#[derive(Clone)]
+pub struct NoiseCheckpoint(ChaCha8Rng);
+
+impl std::fmt::Debug for NoiseCheckpoint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("NoiseCheckpoint")
+    }
+}
+
 /// The synthetic camera (module docs).
 pub struct Renderer {
     camera: CameraModel,
@@ -307,9 +317,64 @@ impl Renderer {
     /// [`RenderError::UnknownId`], [`RenderError::BadTagSize`] or [`RenderError::AprilTag`].
     pub fn render(&mut self, tags: &[TagInstance]) -> Result<RenderedFrame, RenderError> {
         let (w, h) = (self.camera.width as usize, self.camera.height as usize);
+        self.render_region(tags, (0, 0, w, h))
+    }
+
+    /// Like [`Renderer::render`], but draws only the pixels inside `window` (clipped to the
+    /// image); the rest of the image is black. For a detector that looks only there: inside
+    /// the window the pixels are exactly those `render` gives for the same frame, and the
+    /// noise stream advances as for a whole frame, so later frames are unchanged too. With
+    /// motion blur, which reaches across the window's edge, it draws the whole frame.
+    ///
+    /// # Errors
+    /// As [`Renderer::render`].
+    pub fn render_window(
+        &mut self,
+        tags: &[TagInstance],
+        window: &RegionOfInterest,
+    ) -> Result<RenderedFrame, RenderError> {
+        let (w, h) = (self.camera.width as usize, self.camera.height as usize);
+        if self.settings.motion_blur.is_some() {
+            return self.render_region(tags, (0, 0, w, h));
+        }
+        let x0 = (window.x0 as usize).min(w);
+        let y0 = (window.y0 as usize).min(h);
+        let x1 = x0.saturating_add(window.width as usize).min(w);
+        let y1 = y0.saturating_add(window.height as usize).min(h);
+        self.render_region(tags, (x0, y0, x1, y1))
+    }
+
+    /// The position of the noise stream, to draw one frame twice (a window, then whole).
+    pub fn checkpoint(&self) -> NoiseCheckpoint {
+        NoiseCheckpoint(self.rng.clone())
+    }
+
+    /// Puts the noise stream back to `checkpoint`: the next frame is drawn with the noise the
+    /// frame after the checkpoint had.
+    pub fn restore(&mut self, checkpoint: NoiseCheckpoint) {
+        self.rng = checkpoint.0;
+    }
+
+    /// Renders the pixels in `region = (x0, y0, x1, y1)` (the rest black).
+    fn render_region(
+        &mut self,
+        tags: &[TagInstance],
+        region: (usize, usize, usize, usize),
+    ) -> Result<RenderedFrame, RenderError> {
+        let (w, h) = (self.camera.width as usize, self.camera.height as usize);
+        let (rx0, ry0, rx1, ry1) = region;
+        let whole = region == (0, 0, w, h);
         let s = self.settings.clone();
-        // Radiance image, reflectance units, starting from the water.
-        let mut radiance = self.water.clone();
+        // Radiance image, reflectance units, starting from the water (in the region).
+        let mut radiance = if whole {
+            self.water.clone()
+        } else {
+            let mut r = vec![0.0f32; w * h];
+            for y in ry0..ry1 {
+                r[y * w + rx0..y * w + rx1].copy_from_slice(&self.water[y * w + rx0..y * w + rx1]);
+            }
+            r
+        };
         let mut truth = Vec::with_capacity(tags.len());
         let mut dirty: Option<(usize, usize, usize, usize)> = None;
         for tag in tags {
@@ -340,8 +405,16 @@ impl Renderer {
         }
         // Exposure to grey levels.
         let gain = (255.0 * s.exposure) as f32;
-        for v in &mut radiance {
-            *v *= gain;
+        if whole {
+            for v in &mut radiance {
+                *v *= gain;
+            }
+        } else {
+            for y in ry0..ry1 {
+                for v in &mut radiance[y * w + rx0..y * w + rx1] {
+                    *v *= gain;
+                }
+            }
         }
         if let Some(g) = &s.glare {
             add_glare(&mut radiance, w, h, g);
@@ -361,17 +434,22 @@ impl Renderer {
         let mut image = GrayImage::new(w as u32, h as u32);
         let sigma = s.noise_sigma as f32;
         let table = &self.noise_table;
-        for (out, src) in image
+        for (y, (out, src)) in image
             .as_mut()
             .chunks_exact_mut(w)
             .zip(radiance.chunks_exact(w))
+            .enumerate()
         {
             // One random offset per row into the noise table: white noise across a row,
             // independent rows, at a tiny fraction of the cost of a normal draw per pixel.
-            // The table is padded by a row, so the slice never wraps.
+            // The table is padded by a row, so the slice never wraps. Every row draws its
+            // offset, drawn or not, so that a window has the whole frame's noise.
             let offset = self.rng.gen_range(0..NOISE_TABLE_LEN);
-            let noise = &table[offset..offset + w];
-            for ((o, &v), &n) in out.iter_mut().zip(src).zip(noise) {
+            if y < ry0 || y >= ry1 {
+                continue;
+            }
+            let noise = &table[offset + rx0..offset + rx1];
+            for ((o, &v), &n) in out[rx0..rx1].iter_mut().zip(&src[rx0..rx1]).zip(noise) {
                 // Round half up; the clamp keeps the cast exact (and maps NaN to 0).
                 *o = (v + sigma * n + 0.5).clamp(0.0, 255.0) as u8;
             }
@@ -694,6 +772,70 @@ mod tests {
         assert_ne!(
             a.render(&tags).unwrap().image,
             c.render(&tags).unwrap().image
+        );
+    }
+
+    #[test]
+    fn a_window_has_the_whole_frames_pixels_and_noise() {
+        let tags = [TagInstance {
+            family: TagFamily::Tag36h11,
+            id: 5,
+            size_m: 0.1,
+            T_cam_tag: facing(0.5),
+            occluder: None,
+        }];
+        let settings = RenderSettings {
+            glare: Some(Glare {
+                center_px: [150.0, 100.0],
+                radius_px: 30.0,
+                peak: 0.5,
+            }),
+            ..RenderSettings::default()
+        };
+        let mut whole = Renderer::new(camera(), settings.clone()).unwrap();
+        let mut windowed = Renderer::new(camera(), settings).unwrap();
+        // A window cutting through the tag's edge and the glare, then one past the image.
+        for roi in [
+            RegionOfInterest {
+                x0: 100,
+                y0: 60,
+                width: 50,
+                height: 90,
+            },
+            RegionOfInterest {
+                x0: 300,
+                y0: 200,
+                width: 100,
+                height: 100,
+            },
+        ] {
+            let a = whole.render(&tags).unwrap().image;
+            let b = windowed.render_window(&tags, &roi).unwrap().image;
+            for (x, y, p) in b.enumerate_pixels() {
+                let inside =
+                    x >= roi.x0 && x < roi.x0 + roi.width && y >= roi.y0 && y < roi.y0 + roi.height;
+                let expected = if inside { a.get_pixel(x, y)[0] } else { 0 };
+                assert_eq!(p[0], expected, "pixel ({x}, {y})");
+            }
+        }
+        // The noise stream moved on as for whole frames: the next frames agree.
+        assert_eq!(
+            whole.render(&tags).unwrap().image,
+            windowed.render(&tags).unwrap().image
+        );
+        // A checkpoint draws the same frame twice: a window, then whole.
+        let at = windowed.checkpoint();
+        let roi = RegionOfInterest {
+            x0: 0,
+            y0: 0,
+            width: 10,
+            height: 10,
+        };
+        windowed.render_window(&tags, &roi).unwrap();
+        windowed.restore(at);
+        assert_eq!(
+            whole.render(&tags).unwrap().image,
+            windowed.render(&tags).unwrap().image
         );
     }
 
