@@ -595,6 +595,8 @@ impl Renderer {
             Some((cu.clamp(-1, tw_i), cv.clamp(-1, tw_i)))
         };
         let inv_n2 = 1.0 / (n * n) as f32;
+        // The cell of each pixel corner, once (each corner is shared by four pixels).
+        let corner_cells: Vec<Option<(i64, i64)>> = grid.iter().map(|g| cell_of(*g)).collect();
         for j in 0..(by1 - by0) {
             for i in 0..(bx1 - bx0) {
                 let g00 = grid[j * cw + i];
@@ -602,7 +604,12 @@ impl Renderer {
                 let g01 = grid[(j + 1) * cw + i];
                 let g11 = grid[(j + 1) * cw + i + 1];
                 let pix = (by0 + j) * w + bx0 + i;
-                let c = [cell_of(g00), cell_of(g10), cell_of(g01), cell_of(g11)];
+                let c = [
+                    corner_cells[j * cw + i],
+                    corner_cells[j * cw + i + 1],
+                    corner_cells[(j + 1) * cw + i],
+                    corner_cells[(j + 1) * cw + i + 1],
+                ];
                 if c.iter().any(Option::is_none) {
                     continue;
                 }
