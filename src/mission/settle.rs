@@ -7,6 +7,8 @@
 //! waves the camera and hull rock at the wave period and the instantaneous errors swing
 //! through the tolerance while the body sits over the target on average. Hysteresis
 //! (`exit_ratio`) keeps a dwell going through a brief excursion just past the tolerance.
+//! The heading error is low-passed as a plain number: it jumps where it wraps at +-pi, far
+//! outside any heading tolerance the mission accepts (at most 90 deg).
 //!
 //! Time is quantised to whole nanoseconds (like [`SimTime`]) so that the dwell comparison is
 //! exact: an error held for exactly the dwell time settles on that sample.
