@@ -18,7 +18,7 @@
 //! `[i - 0.5, i + 0.5] x [j - 0.5, j + 0.5]`); the ground-truth corners are given in
 //! AprilTag's convention (`+0.5`), ready to compare with detections.
 
-use super::apriltag::{AprilTagError, FamilyLayout, TagFamily};
+use super::apriltag::{AprilTagError, FamilyLayout, RegionOfInterest, TagFamily};
 use super::camera::{CameraError, CameraModel};
 use super::pose::tag_corners_tag;
 use crate::config::{check_non_negative, check_positive, check_range, RangeError, Validate};
@@ -208,6 +208,16 @@ pub struct RenderedFrame {
     pub truth: Vec<TagTruth>,
 }
 
+/// A saved position of a [`Renderer`]'s noise stream ([`Renderer::checkpoint`]).
+#[derive(Clone)]
+pub struct NoiseCheckpoint(ChaCha8Rng);
+
+impl std::fmt::Debug for NoiseCheckpoint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("NoiseCheckpoint")
+    }
+}
+
 /// The synthetic camera (module docs).
 pub struct Renderer {
     camera: CameraModel,
@@ -307,9 +317,64 @@ impl Renderer {
     /// [`RenderError::UnknownId`], [`RenderError::BadTagSize`] or [`RenderError::AprilTag`].
     pub fn render(&mut self, tags: &[TagInstance]) -> Result<RenderedFrame, RenderError> {
         let (w, h) = (self.camera.width as usize, self.camera.height as usize);
+        self.render_region(tags, (0, 0, w, h))
+    }
+
+    /// Like [`Renderer::render`], but draws only the pixels inside `window` (clipped to the
+    /// image); the rest of the image is black. For a detector that looks only there: inside
+    /// the window the pixels are exactly those `render` gives for the same frame, and the
+    /// noise stream advances as for a whole frame, so later frames are unchanged too. With
+    /// motion blur, which reaches across the window's edge, it draws the whole frame.
+    ///
+    /// # Errors
+    /// As [`Renderer::render`].
+    pub fn render_window(
+        &mut self,
+        tags: &[TagInstance],
+        window: &RegionOfInterest,
+    ) -> Result<RenderedFrame, RenderError> {
+        let (w, h) = (self.camera.width as usize, self.camera.height as usize);
+        if self.settings.motion_blur.is_some() {
+            return self.render_region(tags, (0, 0, w, h));
+        }
+        let x0 = (window.x0 as usize).min(w);
+        let y0 = (window.y0 as usize).min(h);
+        let x1 = x0.saturating_add(window.width as usize).min(w);
+        let y1 = y0.saturating_add(window.height as usize).min(h);
+        self.render_region(tags, (x0, y0, x1, y1))
+    }
+
+    /// The position of the noise stream, to draw one frame twice (a window, then whole).
+    pub fn checkpoint(&self) -> NoiseCheckpoint {
+        NoiseCheckpoint(self.rng.clone())
+    }
+
+    /// Puts the noise stream back to `checkpoint`: the next frame is drawn with the noise the
+    /// frame after the checkpoint had.
+    pub fn restore(&mut self, checkpoint: NoiseCheckpoint) {
+        self.rng = checkpoint.0;
+    }
+
+    /// Renders the pixels in `region = (x0, y0, x1, y1)` (the rest black).
+    fn render_region(
+        &mut self,
+        tags: &[TagInstance],
+        region: (usize, usize, usize, usize),
+    ) -> Result<RenderedFrame, RenderError> {
+        let (w, h) = (self.camera.width as usize, self.camera.height as usize);
+        let (rx0, ry0, rx1, ry1) = region;
+        let whole = region == (0, 0, w, h);
         let s = self.settings.clone();
-        // Radiance image, reflectance units, starting from the water.
-        let mut radiance = self.water.clone();
+        // Radiance image, reflectance units, starting from the water (in the region).
+        let mut radiance = if whole {
+            self.water.clone()
+        } else {
+            let mut r = vec![0.0f32; w * h];
+            for y in ry0..ry1 {
+                r[y * w + rx0..y * w + rx1].copy_from_slice(&self.water[y * w + rx0..y * w + rx1]);
+            }
+            r
+        };
         let mut truth = Vec::with_capacity(tags.len());
         let mut dirty: Option<(usize, usize, usize, usize)> = None;
         for tag in tags {
@@ -340,8 +405,16 @@ impl Renderer {
         }
         // Exposure to grey levels.
         let gain = (255.0 * s.exposure) as f32;
-        for v in &mut radiance {
-            *v *= gain;
+        if whole {
+            for v in &mut radiance {
+                *v *= gain;
+            }
+        } else {
+            for y in ry0..ry1 {
+                for v in &mut radiance[y * w + rx0..y * w + rx1] {
+                    *v *= gain;
+                }
+            }
         }
         if let Some(g) = &s.glare {
             add_glare(&mut radiance, w, h, g);
@@ -361,17 +434,22 @@ impl Renderer {
         let mut image = GrayImage::new(w as u32, h as u32);
         let sigma = s.noise_sigma as f32;
         let table = &self.noise_table;
-        for (out, src) in image
+        for (y, (out, src)) in image
             .as_mut()
             .chunks_exact_mut(w)
             .zip(radiance.chunks_exact(w))
+            .enumerate()
         {
             // One random offset per row into the noise table: white noise across a row,
             // independent rows, at a tiny fraction of the cost of a normal draw per pixel.
-            // The table is padded by a row, so the slice never wraps.
+            // The table is padded by a row, so the slice never wraps. Every row draws its
+            // offset, drawn or not, so that a window has the whole frame's noise.
             let offset = self.rng.gen_range(0..NOISE_TABLE_LEN);
-            let noise = &table[offset..offset + w];
-            for ((o, &v), &n) in out.iter_mut().zip(src).zip(noise) {
+            if y < ry0 || y >= ry1 {
+                continue;
+            }
+            let noise = &table[offset + rx0..offset + rx1];
+            for ((o, &v), &n) in out[rx0..rx1].iter_mut().zip(&src[rx0..rx1]).zip(noise) {
                 // Round half up; the clamp keeps the cast exact (and maps NaN to 0).
                 *o = (v + sigma * n + 0.5).clamp(0.0, 255.0) as u8;
             }
@@ -499,7 +577,7 @@ impl Renderer {
                     return Some(orefl);
                 }
             }
-            let (cu, cv) = (u.floor() as i64, v.floor() as i64);
+            let (cu, cv) = (floor_i64(u), floor_i64(v));
             if cu < 0 || cv < 0 || cu >= tw_i || cv >= tw_i {
                 return None;
             }
@@ -513,10 +591,12 @@ impl Renderer {
             if g[0].is_nan() {
                 return None;
             }
-            let (cu, cv) = (g[0].floor() as i64, g[1].floor() as i64);
+            let (cu, cv) = (floor_i64(g[0]), floor_i64(g[1]));
             Some((cu.clamp(-1, tw_i), cv.clamp(-1, tw_i)))
         };
         let inv_n2 = 1.0 / (n * n) as f32;
+        // The cell of each pixel corner, once (each corner is shared by four pixels).
+        let corner_cells: Vec<Option<(i64, i64)>> = grid.iter().map(|g| cell_of(*g)).collect();
         for j in 0..(by1 - by0) {
             for i in 0..(bx1 - bx0) {
                 let g00 = grid[j * cw + i];
@@ -524,7 +604,12 @@ impl Renderer {
                 let g01 = grid[(j + 1) * cw + i];
                 let g11 = grid[(j + 1) * cw + i + 1];
                 let pix = (by0 + j) * w + bx0 + i;
-                let c = [cell_of(g00), cell_of(g10), cell_of(g01), cell_of(g11)];
+                let c = [
+                    corner_cells[j * cw + i],
+                    corner_cells[j * cw + i + 1],
+                    corner_cells[(j + 1) * cw + i],
+                    corner_cells[(j + 1) * cw + i + 1],
+                ];
                 if c.iter().any(Option::is_none) {
                     continue;
                 }
@@ -589,6 +674,14 @@ fn water_texture(w: usize, h: usize, s: &RenderSettings, rng: &mut ChaCha8Rng) -
         }
     }
     out
+}
+
+/// `x.floor() as i64` (saturating, NaN to 0) without the out-of-line `floor` call that
+/// baseline x86-64 makes: truncate, then step down for negative non-integers.
+#[inline]
+fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t.saturating_sub(i64::from(x < t as f64))
 }
 
 fn add_glare(img: &mut [f32], w: usize, h: usize, g: &Glare) {
@@ -686,6 +779,70 @@ mod tests {
         assert_ne!(
             a.render(&tags).unwrap().image,
             c.render(&tags).unwrap().image
+        );
+    }
+
+    #[test]
+    fn a_window_has_the_whole_frames_pixels_and_noise() {
+        let tags = [TagInstance {
+            family: TagFamily::Tag36h11,
+            id: 5,
+            size_m: 0.1,
+            T_cam_tag: facing(0.5),
+            occluder: None,
+        }];
+        let settings = RenderSettings {
+            glare: Some(Glare {
+                center_px: [150.0, 100.0],
+                radius_px: 30.0,
+                peak: 0.5,
+            }),
+            ..RenderSettings::default()
+        };
+        let mut whole = Renderer::new(camera(), settings.clone()).unwrap();
+        let mut windowed = Renderer::new(camera(), settings).unwrap();
+        // A window cutting through the tag's edge and the glare, then one past the image.
+        for roi in [
+            RegionOfInterest {
+                x0: 100,
+                y0: 60,
+                width: 50,
+                height: 90,
+            },
+            RegionOfInterest {
+                x0: 300,
+                y0: 200,
+                width: 100,
+                height: 100,
+            },
+        ] {
+            let a = whole.render(&tags).unwrap().image;
+            let b = windowed.render_window(&tags, &roi).unwrap().image;
+            for (x, y, p) in b.enumerate_pixels() {
+                let inside =
+                    x >= roi.x0 && x < roi.x0 + roi.width && y >= roi.y0 && y < roi.y0 + roi.height;
+                let expected = if inside { a.get_pixel(x, y)[0] } else { 0 };
+                assert_eq!(p[0], expected, "pixel ({x}, {y})");
+            }
+        }
+        // The noise stream moved on as for whole frames: the next frames agree.
+        assert_eq!(
+            whole.render(&tags).unwrap().image,
+            windowed.render(&tags).unwrap().image
+        );
+        // A checkpoint draws the same frame twice: a window, then whole.
+        let at = windowed.checkpoint();
+        let roi = RegionOfInterest {
+            x0: 0,
+            y0: 0,
+            width: 10,
+            height: 10,
+        };
+        windowed.render_window(&tags, &roi).unwrap();
+        windowed.restore(at);
+        assert_eq!(
+            whole.render(&tags).unwrap().image,
+            windowed.render(&tags).unwrap().image
         );
     }
 
@@ -817,5 +974,32 @@ mod tests {
             r.render(&[TagInstance { id: 100_000, ..tag }]),
             Err(RenderError::UnknownId { .. })
         ));
+    }
+
+    #[test]
+    fn floor_i64_matches_the_library_floor() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            -1e-300,
+            2.999_999_999_999_999_6,
+            -7.000_000_000_000_001,
+            1e300,
+            -1e300,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            9.3e18,
+            -9.3e18,
+        ];
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        xs.extend((0..10_000).map(|_| rng.gen_range(-300.0..300.0)));
+        for x in xs {
+            assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
+        }
     }
 }
