@@ -32,6 +32,7 @@
 
 pub mod config;
 pub mod control;
+pub mod dataset;
 pub mod mission;
 pub mod model;
 pub mod perception;

@@ -5,6 +5,8 @@ use std::process::ExitCode;
 
 pub mod check;
 pub mod detect;
+pub mod record;
+pub mod replay;
 pub mod run;
 pub mod vehicle;
 
@@ -31,6 +33,11 @@ pub enum Command {
     Vehicle(vehicle::VehicleArgs),
     /// Detect AprilTags in images; with a camera and tag size, also their poses.
     Detect(detect::DetectArgs),
+    /// Rerun perception over a recorded dataset (folder, MCAP bag or video) and score it.
+    Replay(replay::ReplayArgs),
+    /// Run a mission with rendered perception and write its frames and ground truth as a
+    /// dataset folder.
+    Record(record::RecordArgs),
 }
 
 /// Runs the parsed command.
@@ -40,5 +47,7 @@ pub fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Check(args) => args.execute(),
         Command::Vehicle(args) => args.execute(),
         Command::Detect(args) => args.execute(),
+        Command::Replay(args) => args.execute(),
+        Command::Record(args) => args.execute(),
     }
 }

@@ -24,7 +24,7 @@ use crate::control::velocity::{PoseFilter, VelocityController};
 use crate::mission::spec::{
     LegPlane, MissionSpec, OnFailure, SearchPattern, SearchSpec, StepAction, StepSpec, TeleopSpec,
 };
-use crate::mission::vision::Vision;
+use crate::mission::vision::{RecordedFrame, Vision};
 use crate::model::{wrap_angle, LegJoints, Period, Pose2, Posture, SimTime, Twist2, VehicleParams};
 use crate::plant::{Commands, Plant, ThrusterCommand};
 use crate::sim::plant::{SimParams, SimPlant};
@@ -1016,7 +1016,22 @@ pub fn run_mission(
     spec: &MissionSpec,
     mission_dir: &Path,
     seed: Option<u64>,
+    progress: impl FnMut(&Progress),
+) -> Result<RunOutput, RunError> {
+    run_mission_recording(spec, mission_dir, seed, progress, |_| {})
+}
+
+/// [`run_mission`], handing each rendered camera frame (rendered perception mode) with its
+/// truth to `on_frame`, for `quadboat record`.
+///
+/// # Errors
+/// As [`run_mission`].
+pub fn run_mission_recording(
+    spec: &MissionSpec,
+    mission_dir: &Path,
+    seed: Option<u64>,
     mut progress: impl FnMut(&Progress),
+    mut on_frame: impl FnMut(RecordedFrame),
 ) -> Result<RunOutput, RunError> {
     let seed = seed.unwrap_or(spec.seed);
     let vehicle = spec.resolve_vehicle(mission_dir)?;
@@ -1145,6 +1160,13 @@ pub fn run_mission(
             if let Some((_, v)) = lp.vision.as_mut() {
                 let pose = lp.filter.pose().unwrap_or(lp.plant.state().pose);
                 frame = Some(v.frame(&lp.plant, &lp.vehicle, &pose));
+                if let Some(rendered) = v.take_rendered() {
+                    on_frame(RecordedFrame {
+                        time: now,
+                        T_world_body: Vision::true_T_world_body(&lp.plant, &lp.vehicle),
+                        frame: rendered,
+                    });
+                }
             }
         }
 

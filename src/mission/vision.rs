@@ -23,7 +23,7 @@ use crate::perception::estimator::{EstimatorSettings, TargetEstimate, TargetEsti
 use crate::perception::pose::{
     choose_pose, estimate_tag_pose, homography_from_corners, tag_corners_tag, AmbiguitySettings,
 };
-use crate::perception::render::{Glare, RenderSettings, Renderer, TagInstance};
+use crate::perception::render::{Glare, RenderSettings, RenderedFrame, Renderer, TagInstance};
 use crate::plant::Plant;
 use crate::sim::plant::SimPlant;
 use crate::sim::world::TagParams;
@@ -189,6 +189,19 @@ pub struct Vision {
     previous: Option<Isometry3<f64>>,
     frames: u64,
     detections: u64,
+    last_render: Option<RenderedFrame>,
+}
+
+/// A rendered camera frame with the simulator's truth, for recording datasets.
+#[derive(Debug, Clone)]
+#[allow(non_snake_case)]
+pub struct RecordedFrame {
+    /// Simulated time of the frame.
+    pub time: SimTime,
+    /// The body pose in the world (body origin at the body centre).
+    pub T_world_body: Isometry3<f64>,
+    /// The image and the tag's truth.
+    pub frame: RenderedFrame,
 }
 
 /// `T_target_tag` of a tag lying face up on its target: the AprilTag frame has `z` into the
@@ -271,6 +284,7 @@ impl Vision {
             previous: None,
             frames: 0,
             detections: 0,
+            last_render: None,
         })
     }
 
@@ -279,14 +293,26 @@ impl Vision {
         (self.frames, self.detections)
     }
 
-    /// `T_cam_tag` of the tracked tag now, from the simulator's truth.
+    /// The last rendered frame (rendered mode), taken out; `None` when it was taken or the
+    /// mode renders none.
+    pub fn take_rendered(&mut self) -> Option<RenderedFrame> {
+        self.last_render.take()
+    }
+
+    /// `T_world_body` now, from the simulator's truth (the body raised by its posture).
     #[allow(non_snake_case)]
-    fn true_T_cam_tag(&self, plant: &SimPlant, vehicle: &VehicleParams) -> Isometry3<f64> {
+    pub fn true_T_world_body(plant: &SimPlant, vehicle: &VehicleParams) -> Isometry3<f64> {
         let fig = posture_figures(vehicle, plant.posture());
         let base_height = fig.body_top_m - vehicle.body.top_above_base_m;
         let mut T_world_body = plant.body_pose_3d();
         T_world_body.translation.vector.z += base_height;
-        let T_world_cam = T_world_body * self.mount.T_body_cam;
+        T_world_body
+    }
+
+    /// `T_cam_tag` of the tracked tag now, from the simulator's truth.
+    #[allow(non_snake_case)]
+    fn true_T_cam_tag(&self, plant: &SimPlant, vehicle: &VehicleParams) -> Isometry3<f64> {
+        let T_world_cam = Self::true_T_world_body(plant, vehicle) * self.mount.T_body_cam;
         let target = plant.world().targets()[self.target_index].pose;
         let t = plant.time().as_secs_f64();
         let z = plant
@@ -314,10 +340,13 @@ impl Vision {
                         occluder: None,
                     }])
                     .ok()?;
-                self.detector
+                let found = self
+                    .detector
                     .detect(&frame.image)
                     .into_iter()
-                    .find(|d| d.id == self.tag.id)
+                    .find(|d| d.id == self.tag.id);
+                self.last_render = Some(frame);
+                found
             }
             PerceptionMode::Model => {
                 let corners_tag = tag_corners_tag(self.tag.size_m);

@@ -76,7 +76,7 @@ impl Distortion {
 
     /// Builds from OpenCV's order; 0, 4 or 5 coefficients (missing ones are zero), or more
     /// when every extra one is zero (the rational model's unused terms).
-    fn from_coefficients(d: &[f64]) -> Result<Self, String> {
+    pub fn from_coefficients(d: &[f64]) -> Result<Self, String> {
         if d.len() > 5 && d[5..].iter().any(|&v| v != 0.0) {
             return Err(format!(
                 "{} distortion coefficients with non-zero terms beyond k3: only k1 k2 p1 p2 k3 \

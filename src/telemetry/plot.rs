@@ -19,7 +19,7 @@ use super::record::{Scene, TelemetryRow};
 use super::stats::{control_effort, tracking_errors};
 
 /// Font family name under which the embedded font is registered.
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 /// Outer margin of every chart, px.
 const MARGIN_PX: u32 = 12;
 /// Height of the x-axis label area, px.
@@ -134,7 +134,7 @@ pub struct PlotFiles {
 }
 
 /// Registers the embedded font once per process.
-fn ensure_font() -> Result<(), PlotError> {
+pub(crate) fn ensure_font() -> Result<(), PlotError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok()

@@ -1,0 +1,162 @@
+//! `quadboat record`: runs a mission with rendered perception and writes its camera frames
+//! and ground truth as a dataset folder (EuRoC layout, see `quadboat::dataset::euroc`).
+
+use anyhow::Context;
+use clap::Args;
+use quadboat::dataset::euroc::{EurocWriter, ImageFormat, SensorYaml};
+use quadboat::dataset::{DatasetSpec, FrameTruth, TagGroundTruth, TagSpec};
+use quadboat::mission::runner::run_mission_recording;
+use quadboat::mission::spec::MissionSpec;
+use quadboat::mission::vision::PerceptionMode;
+use quadboat::perception::camera::CameraModel;
+use quadboat::perception::error::CameraMount;
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `quadboat record`.
+#[derive(Debug, Args)]
+pub struct RecordArgs {
+    /// The mission file (YAML); its perception runs in `rendered` mode whatever it says.
+    pub mission: PathBuf,
+    /// The dataset folder to write (must not hold a dataset yet).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Seed, instead of the mission's.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Keep every N-th camera frame (1 = all).
+    #[arg(long, default_value_t = 1)]
+    pub every: usize,
+    /// Image files: `jpg` (smaller) or `png` (lossless).
+    #[arg(long, default_value = "jpg", value_parser = ["jpg", "png"])]
+    pub format: String,
+    /// JPEG quality, 1-100.
+    #[arg(long, default_value_t = 90)]
+    pub quality: u8,
+}
+
+impl RecordArgs {
+    /// Runs the mission and writes the dataset.
+    ///
+    /// # Errors
+    /// A bad mission file or arguments, a mission that cannot start, or a failed write.
+    pub fn execute(self) -> anyhow::Result<ExitCode> {
+        if self.every == 0 {
+            anyhow::bail!("--every 0: keep every N-th frame with N >= 1");
+        }
+        if !(1..=100).contains(&self.quality) {
+            anyhow::bail!("--quality {}: expected 1 to 100", self.quality);
+        }
+        let mut spec = MissionSpec::load(&self.mission).context("loading the mission")?;
+        spec.perception.mode = PerceptionMode::Rendered;
+        let cam = &spec.camera;
+        let camera = CameraModel::pinhole(
+            cam.width_px,
+            cam.height_px,
+            cam.focal_px,
+            cam.focal_px,
+            f64::from(cam.width_px) / 2.0 - 0.5,
+            f64::from(cam.height_px) / 2.0 - 0.5,
+        );
+        let mount = CameraMount::looking_down(cam.forward_m, cam.height_m);
+        let rate_hz = cam.rate_hz / self.every as f64;
+        let targets = &spec.world.targets;
+        let tags: Vec<_> = targets.iter().flat_map(|t| t.tags.iter()).collect();
+        let first = tags
+            .first()
+            .with_context(|| format!("{}: no target has a tag", self.mission.display()))?;
+        let family = first
+            .family
+            .parse()
+            .with_context(|| format!("{}: tag family", self.mission.display()))?;
+        let dataset = DatasetSpec {
+            name: spec.name.clone(),
+            description: format!(
+                "recorded by `quadboat record {} --every {} --format {}{}` (seed {})",
+                self.mission.display(),
+                self.every,
+                self.format,
+                if self.format == "png" {
+                    String::new()
+                } else {
+                    format!(" --quality {}", self.quality)
+                },
+                self.seed.unwrap_or(spec.seed)
+            ),
+            tag_family: family,
+            tags: tags
+                .iter()
+                .filter(|t| t.family == first.family)
+                .map(|t| TagSpec {
+                    id: t.id,
+                    size_m: t.size_m,
+                })
+                .collect(),
+            target_id: Some(first.id),
+        };
+        let sensor = SensorYaml::new(
+            &camera,
+            &mount,
+            rate_hz,
+            &format!("synthetic camera of mission {}", spec.name),
+        );
+        let format = if self.format == "png" {
+            ImageFormat::Png
+        } else {
+            ImageFormat::Jpeg(self.quality)
+        };
+        let mut writer = EurocWriter::create(&self.out, &dataset, &sensor, format)?;
+        let mut seen = 0usize;
+        let mut write_error: Option<anyhow::Error> = None;
+        let output = run_mission_recording(
+            &spec,
+            &super::run::mission_dir(&self.mission),
+            self.seed,
+            |_| {},
+            |f| {
+                seen += 1;
+                if write_error.is_some() || (seen - 1) % self.every != 0 {
+                    return;
+                }
+                let truth = FrameTruth {
+                    T_world_body: Some(f.T_world_body),
+                    tags: f
+                        .frame
+                        .truth
+                        .iter()
+                        .filter(|t| t.in_view)
+                        .map(|t| TagGroundTruth {
+                            id: t.id,
+                            corners_px: t.corners_px,
+                            T_cam_tag: t.T_cam_tag,
+                        })
+                        .collect(),
+                };
+                if let Err(e) = writer.write(f.time.0, &f.frame.image, &truth) {
+                    write_error = Some(e.into());
+                }
+            },
+        )
+        .with_context(|| format!("starting {}", self.mission.display()))?;
+        let frames = writer.finish()?;
+        if let Some(e) = write_error {
+            return Err(e.context(format!("writing {}", self.out.display())));
+        }
+        let mut out = std::io::stdout().lock();
+        writeln!(
+            out,
+            "mission {} {:?}: {frames} frames ({seen} rendered) written to {}",
+            spec.name,
+            output.outcome,
+            self.out.display()
+        )?;
+        if frames == 0 {
+            eprintln!(
+                "error: the mission rendered no camera frame (no step tracked a tagged target)"
+            );
+            return Ok(ExitCode::from(1));
+        }
+        Ok(ExitCode::SUCCESS)
+    }
+}
