@@ -7,5 +7,6 @@ mod mission;
 mod missions_corpus;
 mod mpc;
 mod perception;
+mod replay;
 mod sim;
 mod telemetry;

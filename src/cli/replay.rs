@@ -150,8 +150,8 @@ fn error_row(r: &FrameRecord) -> Vec<String> {
 }
 
 fn csv_writer(path: &Path, header: &[&str]) -> anyhow::Result<csv::Writer<std::fs::File>> {
-    let mut w = csv::Writer::from_path(path)
-        .with_context(|| format!("creating {}", path.display()))?;
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("creating {}", path.display()))?;
     w.write_record(header)
         .with_context(|| format!("writing {}", path.display()))?;
     Ok(w)

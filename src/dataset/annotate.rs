@@ -23,7 +23,12 @@ pub fn write_annotated(
     spec: &DatasetSpec,
 ) -> Result<(), String> {
     let (w, h) = frame.image.dimensions();
-    let mut buf: Vec<u8> = frame.image.as_raw().iter().flat_map(|&g| [g, g, g]).collect();
+    let mut buf: Vec<u8> = frame
+        .image
+        .as_raw()
+        .iter()
+        .flat_map(|&g| [g, g, g])
+        .collect();
     ensure_font().map_err(|e| format!("{}: {e}", path.display()))?;
     draw(&mut buf, (w, h), record, camera, spec).map_err(|e| format!("{}: {e}", path.display()))?;
     let img = image::RgbImage::from_raw(w, h, buf)

@@ -247,7 +247,11 @@ impl RawImage {
                 ))
             }
         };
-        let (w, h, step) = (self.width as usize, self.height as usize, self.step as usize);
+        let (w, h, step) = (
+            self.width as usize,
+            self.height as usize,
+            self.step as usize,
+        );
         if w == 0 || h == 0 {
             return Err((SkipReason::CorruptImage, "the image has zero size".into()));
         }
@@ -268,13 +272,17 @@ impl RawImage {
             let row = &row[..w * bpp];
             match self.encoding.as_str() {
                 "mono8" | "8UC1" => out.extend_from_slice(row),
-                "mono16" | "16UC1" => out.extend(row.chunks_exact(2).map(|p| {
-                    if self.is_bigendian {
-                        p[0]
-                    } else {
-                        p[1]
-                    }
-                })),
+                "mono16" | "16UC1" => {
+                    out.extend(row.chunks_exact(2).map(
+                        |p| {
+                            if self.is_bigendian {
+                                p[0]
+                            } else {
+                                p[1]
+                            }
+                        },
+                    ))
+                }
                 enc => {
                     let bgr = enc == "bgr8";
                     out.extend(row.chunks_exact(3).map(|p| {
@@ -288,8 +296,10 @@ impl RawImage {
                 }
             }
         }
-        GrayImage::from_raw(self.width, self.height, out)
-            .ok_or((SkipReason::CorruptImage, "pixel buffer size mismatch".into()))
+        GrayImage::from_raw(self.width, self.height, out).ok_or((
+            SkipReason::CorruptImage,
+            "pixel buffer size mismatch".into(),
+        ))
     }
 }
 

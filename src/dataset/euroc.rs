@@ -176,8 +176,7 @@ impl SensorYaml {
         if d[12..15].iter().any(|&v| v != 0.0) || d[15] != 1.0 {
             return Err(invalid("T_BS", "the last row must be [0, 0, 0, 1]".into()));
         }
-        let rotation =
-            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&r));
+        let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&r));
         let mount = CameraMount {
             T_body_cam: Isometry3::from_parts(Translation3::new(d[3], d[7], d[11]), rotation),
         };
@@ -335,7 +334,10 @@ impl GroundTruth {
 
     fn at(&self, t: u64) -> Option<FrameTruth> {
         let body = self.body.get(&t).copied();
-        let tags = self.tags.as_ref().map(|m| m.get(&t).cloned().unwrap_or_default());
+        let tags = self
+            .tags
+            .as_ref()
+            .map(|m| m.get(&t).cloned().unwrap_or_default());
         if body.is_none() && tags.is_none() {
             return None;
         }
@@ -376,11 +378,13 @@ fn read_index(dir: &Path) -> Result<Vec<Result<(u64, PathBuf, String), Skip>>, D
                 )));
                 continue;
             }
-            out.push(
-                parse_timestamp(parts[0], &place).map(|t| {
-                    (t, data_dir.join(parts[1]), format!("cam0/data/{}", parts[1]))
-                }),
-            );
+            out.push(parse_timestamp(parts[0], &place).map(|t| {
+                (
+                    t,
+                    data_dir.join(parts[1]),
+                    format!("cam0/data/{}", parts[1]),
+                )
+            }));
         }
         return Ok(out);
     }
@@ -435,19 +439,22 @@ pub fn open(dir: &Path) -> Result<super::Dataset, DatasetError> {
     let index = read_index(dir)?;
     let bad_truth = truth.bad.clone();
     let expected = index.len() + bad_truth.len();
-    let items = index.into_iter().enumerate().map(move |(i, entry)| match entry {
-        Ok((t, path, place)) => FrameItem::Frame(RawFrame {
-            index: i,
-            timestamp_ns: t,
-            place,
-            payload: Payload::File(path),
-            truth: truth.at(t),
-        }),
-        Err(mut skip) => {
-            skip.index = Some(i);
-            FrameItem::Skip(skip)
-        }
-    });
+    let items = index
+        .into_iter()
+        .enumerate()
+        .map(move |(i, entry)| match entry {
+            Ok((t, path, place)) => FrameItem::Frame(RawFrame {
+                index: i,
+                timestamp_ns: t,
+                place,
+                payload: Payload::File(path),
+                truth: truth.at(t),
+            }),
+            Err(mut skip) => {
+                skip.index = Some(i);
+                FrameItem::Skip(skip)
+            }
+        });
     let frames = bad_truth.into_iter().map(FrameItem::Skip).chain(items);
     Ok(super::Dataset {
         path: dir.to_path_buf(),
@@ -575,9 +582,8 @@ impl EurocWriter {
         let file = create(&path)?;
         let encoded = match self.format {
             ImageFormat::Png => image.write_with_encoder(image::codecs::png::PngEncoder::new(file)),
-            ImageFormat::Jpeg(q) => {
-                image.write_with_encoder(image::codecs::jpeg::JpegEncoder::new_with_quality(file, q))
-            }
+            ImageFormat::Jpeg(q) => image
+                .write_with_encoder(image::codecs::jpeg::JpegEncoder::new_with_quality(file, q)),
         };
         encoded.map_err(|e| DatasetError::Io {
             file: path.clone(),

@@ -110,8 +110,7 @@ pub fn open(path: &Path, options: &OpenOptions) -> Result<Dataset, DatasetError>
             }
         },
         None => {
-            let images: Vec<&TopicInfo> =
-                topics.values().filter(|t| is_image(&t.schema)).collect();
+            let images: Vec<&TopicInfo> = topics.values().filter(|t| is_image(&t.schema)).collect();
             match images.as_slice() {
                 [one] => one.topic.clone(),
                 [] => {

@@ -83,7 +83,10 @@ impl DatasetSpec {
             message,
         };
         if self.tags.is_empty() {
-            return Err(invalid("tags", "list at least one tag `{id, size_m}`".into()));
+            return Err(invalid(
+                "tags",
+                "list at least one tag `{id, size_m}`".into(),
+            ));
         }
         for (i, t) in self.tags.iter().enumerate() {
             if !(t.size_m.is_finite() && t.size_m > 0.0 && t.size_m < 100.0) {
@@ -420,8 +423,7 @@ pub fn open(path: &Path, options: &OpenOptions) -> Result<Dataset, DatasetError>
     } else if !path.exists() {
         Err(DatasetError::Io {
             file: path.to_path_buf(),
-            message: "no such file or folder; give a dataset folder, a .mcap bag or a video"
-                .into(),
+            message: "no such file or folder; give a dataset folder, a .mcap bag or a video".into(),
         })
     } else if path
         .extension()
@@ -588,7 +590,13 @@ mod tests {
             .collect();
         assert_eq!(
             kinds,
-            ["ok0", "ok1", "duplicate_timestamp", "unsorted_timestamp", "ok4"]
+            [
+                "ok0",
+                "ok1",
+                "duplicate_timestamp",
+                "unsorted_timestamp",
+                "ok4"
+            ]
         );
     }
 

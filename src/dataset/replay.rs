@@ -253,7 +253,10 @@ impl Workers {
 /// The parallel part of one frame.
 struct Detected {
     frame: Frame,
-    detections: Vec<(TagDetection, Option<crate::perception::pose::PoseCandidates>)>,
+    detections: Vec<(
+        TagDetection,
+        Option<crate::perception::pose::PoseCandidates>,
+    )>,
     time_s: f64,
 }
 
@@ -536,8 +539,9 @@ pub fn replay(
             Some(t.frames_target_detected as f64 / t.frames_target_in_truth as f64)
         }
         Some(_) => None,
-        None => (frames_read > 0)
-            .then(|| walker.frames_target_detected as f64 / frames_read as f64),
+        None => {
+            (frames_read > 0).then(|| walker.frames_target_detected as f64 / frames_read as f64)
+        }
     };
     Ok(ReplaySummary {
         dataset: dataset.path.display().to_string(),

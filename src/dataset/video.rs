@@ -8,8 +8,7 @@
 //! frame that fails to decode mid-file ends the stream with one [`Skip`].
 
 use super::{
-    Dataset, DatasetError, FrameItem, Payload, RawFrame, SidecarYaml, Skip, SkipReason,
-    TimeOrder,
+    Dataset, DatasetError, FrameItem, Payload, RawFrame, SidecarYaml, Skip, SkipReason, TimeOrder,
 };
 use image::GrayImage;
 use opencv::core::{Mat, MatTraitConst, MatTraitConstManual};

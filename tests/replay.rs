@@ -1,0 +1,782 @@
+//! Recorded datasets and replay: the shipped datasets scored against their ground truth, an
+//! MCAP bag from an independent writer (Python `mcap-ros2-support`, in `.venv` made by
+//! `scripts/setup`) against the same frames as a folder, a video through OpenCV, the EuRoC
+//! reader on a hand-made folder, every bad-input case, and `record` / `replay` end to end.
+
+use quadboat::dataset::euroc::{EurocWriter, ImageFormat, SensorYaml};
+use quadboat::dataset::replay::{replay, FrameRecord, ReplaySettings, ReplaySummary};
+use quadboat::dataset::{open, Dataset, DatasetError, FrameItem, OpenOptions, SkipReason};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn shipped(name: &str) -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/datasets")).join(name)
+}
+
+fn open_dir(path: &Path) -> Dataset {
+    open(path, &OpenOptions::default()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn open_topic(path: &Path, topic: &str) -> Dataset {
+    open(
+        path,
+        &OpenOptions {
+            topic: Some(topic.into()),
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Replays with default settings, keeping every frame record.
+fn run(dataset: Dataset, settings: &ReplaySettings) -> (ReplaySummary, Vec<FrameRecord>) {
+    let mut records = Vec::new();
+    let summary = replay(
+        dataset,
+        settings,
+        |r, _| {
+            records.push(r.clone());
+            Ok(())
+        },
+        |_| {},
+    )
+    .unwrap();
+    (summary, records)
+}
+
+/// Bounds on a shipped dataset (640x480, f = 500 px, tag 0.12 m seen from z ~ 0.44 m, so
+/// one pixel is 0.9 mm on the tag plane and the tag edge ~136 px):
+/// - corner error: the renderer's round trip is within 0.18 px (perception tests, PNG); the
+///   JPEG (quality 80) adds quantisation noise, so p95 <= 0.25 px and max <= 0.4 px;
+/// - lateral body error `x_e`, `y_e`: the tag centre's error is about the corner error times
+///   z/f, 0.25 px * 0.9 mm/px = 0.22 mm; p95 <= 0.5 mm, max <= 1 mm;
+/// - heading `psi_e`: 0.25 px of corner error across a 136 px edge is 1.8 mrad; p95 <= 3
+///   mrad;
+/// - translation of `T_cam_tag`: dominated by depth, z * 0.25 px / 136 px = 0.8 mm; p95 <= 1.5
+///   mm;
+/// - rotation of `T_cam_tag`: the tilt of a nearly fronto-parallel tag is the weak direction
+///   of a single-tag pose (the two IPPE solutions lie close); p95 <= 0.1 rad;
+/// - detection: every frame whose truth has the whole tag in view (the renderer draws it
+///   sharp and unoccluded), allowing one miss in the ~80-90 frames: rate >= 0.98.
+fn check_shipped_bounds(name: &str, s: &ReplaySummary) {
+    assert_eq!(s.frames_read, 90, "{name}");
+    assert_eq!(s.skipped.total, 0, "{name}: {:?}", s.skipped.entries);
+    let t = s.truth.as_ref().expect("ground truth");
+    assert_eq!(t.frames_with_truth, 90, "{name}");
+    assert!(t.frames_target_in_truth >= 60, "{name}: {t:?}");
+    let rate = s.detection_rate.unwrap();
+    assert!(rate >= 0.98, "{name}: detection rate {rate}");
+    let c = t.corner_error_px.unwrap();
+    assert!(c.p95 <= 0.25 && c.stats.max <= 0.4, "{name}: corners {c:?}");
+    for (what, e) in [("x_e", t.x_e_error_m), ("y_e", t.y_e_error_m)] {
+        let e = e.unwrap();
+        assert!(
+            e.p95 <= 0.5e-3 && e.stats.max <= 1e-3,
+            "{name}: {what} {e:?}"
+        );
+    }
+    let psi = t.psi_e_error_rad.unwrap();
+    assert!(psi.p95 <= 3e-3, "{name}: psi_e {psi:?}");
+    let tr = t.translation_error_m.unwrap();
+    assert!(tr.p95 <= 1.5e-3, "{name}: translation {tr:?}");
+    let rot = t.rotation_error_rad.unwrap();
+    assert!(rot.p95 <= 0.1, "{name}: rotation {rot:?}");
+    // Every measured error came with a true one to compare with.
+    assert_eq!(
+        t.x_e_error_m.unwrap().stats.count,
+        s.frames_with_error.min(t.frames_target_detected)
+    );
+}
+
+#[test]
+fn shipped_indoor_dataset_within_bounds() {
+    let (s, records) = run(
+        open_dir(&shipped("indoor-approach")),
+        &ReplaySettings::default(),
+    );
+    check_shipped_bounds("indoor-approach", &s);
+    // Frames in time order, all with an estimate once the filter has started.
+    assert!(records
+        .windows(2)
+        .all(|w| w[0].timestamp_ns < w[1].timestamp_ns));
+    assert!(records.iter().skip(1).all(|r| r.estimate.is_some()));
+}
+
+#[test]
+fn shipped_outdoor_dataset_within_bounds() {
+    let (s, _) = run(
+        open_dir(&shipped("outdoor-waves")),
+        &ReplaySettings {
+            decimate: 1.0,
+            ..ReplaySettings::default()
+        },
+    );
+    check_shipped_bounds("outdoor-waves", &s);
+}
+
+#[test]
+fn detections_do_not_depend_on_threads_or_batches() {
+    let one = run(
+        open_dir(&shipped("outdoor-waves")),
+        &ReplaySettings {
+            threads: 1,
+            batch: 7,
+            ..ReplaySettings::default()
+        },
+    )
+    .1;
+    let two = run(
+        open_dir(&shipped("outdoor-waves")),
+        &ReplaySettings {
+            threads: 2,
+            ..ReplaySettings::default()
+        },
+    )
+    .1;
+    assert_eq!(corner_rows(&one), corner_rows(&two));
+}
+
+/// `(timestamp, id, corners)` of every detection.
+fn corner_rows(records: &[FrameRecord]) -> Vec<(u64, u32, Vec<[f64; 2]>)> {
+    records
+        .iter()
+        .flat_map(|r| {
+            r.detections.iter().map(move |d| {
+                (
+                    r.timestamp_ns,
+                    d.detection.id,
+                    d.detection.corners_px.iter().map(|p| [p.x, p.y]).collect(),
+                )
+            })
+        })
+        .collect()
+}
+
+/// Copies the first `n` frames of a shipped dataset into `dir` as PNG (the pixels as
+/// decoded, so any PNG decoder gives them back exactly), with the ground truth.
+fn png_copy(name: &str, dir: &Path, n: usize) {
+    let src = open_dir(&shipped(name));
+    let sensor = SensorYaml::new(&src.camera, &src.mount, src.rate_hz.unwrap(), "copy");
+    let mut w = EurocWriter::create(dir, &src.spec, &sensor, ImageFormat::Png).unwrap();
+    for item in src.frames.take(n) {
+        let FrameItem::Frame(raw) = item else {
+            panic!("shipped datasets have no skips")
+        };
+        let f = raw.decode().unwrap();
+        w.write(f.timestamp_ns, &f.image, &f.truth.unwrap_or_default())
+            .unwrap();
+    }
+    assert_eq!(w.finish().unwrap(), n);
+}
+
+fn venv_python() -> PathBuf {
+    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.venv/bin/python"));
+    assert!(
+        p.exists(),
+        "{} is missing: run scripts/setup (it makes the Python environment the tests use)",
+        p.display()
+    );
+    p
+}
+
+#[test]
+fn mcap_bag_from_an_independent_writer_replays_like_the_folder() {
+    let tmp = tempfile::tempdir().unwrap();
+    let folder = tmp.path().join("folder");
+    png_copy("indoor-approach", &folder, 8);
+    let bag = tmp.path().join("frames.mcap");
+    let out = Command::new(venv_python())
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scripts/bag_from_dataset.py"
+        ))
+        .arg(&folder)
+        .arg(&bag)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let settings = ReplaySettings::default();
+    let (fs, folder_records) = run(open_dir(&folder), &settings);
+    assert_eq!(fs.frames_read, 8);
+    let want = corner_rows(&folder_records);
+    assert_eq!(want.len(), 8, "the tag in every frame");
+    for topic in [
+        "/cam0/image_raw",
+        "/cam0/image_bgr8",
+        "/cam0/image_mono16",
+        "/cam0/image_raw/compressed",
+    ] {
+        let d = open_topic(&bag, topic);
+        // The CameraInfo gives the folder's intrinsics, the sidecar its mount.
+        let f = open_dir(&folder);
+        assert_eq!(d.camera, f.camera, "{topic}");
+        assert!(
+            (d.mount.T_body_cam.to_homogeneous() - f.mount.T_body_cam.to_homogeneous()).norm()
+                < 1e-12
+        );
+        let (s, records) = run(d, &settings);
+        assert_eq!(s.frames_read, 8, "{topic}");
+        assert_eq!(s.skipped.total, 0, "{topic}: {:?}", s.skipped.entries);
+        assert_eq!(corner_rows(&records), want, "{topic}");
+        let errs: Vec<_> = records.iter().map(|r| r.error).collect();
+        let want_errs: Vec<_> = folder_records.iter().map(|r| r.error).collect();
+        assert_eq!(errs, want_errs, "{topic}");
+    }
+    // Several image topics and none asked: the error lists them.
+    let Err(e) = open(&bag, &OpenOptions::default()) else {
+        panic!("several topics need --topic")
+    };
+    let msg = e.to_string();
+    assert!(
+        msg.contains("/cam0/image_bgr8") && msg.contains("--topic"),
+        "{msg}"
+    );
+    // An absent topic: listed too.
+    let Err(e) = open(
+        &bag,
+        &OpenOptions {
+            topic: Some("/cam1/image_raw".into()),
+        },
+    ) else {
+        panic!("absent topic")
+    };
+    let msg = e.to_string();
+    assert!(
+        msg.contains("no topic /cam1/image_raw")
+            && msg.contains("/cam0/image_raw (sensor_msgs/msg/Image"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn video_through_opencv_replays_close_to_the_folder() {
+    use opencv::core::{Mat, Size, CV_8UC1};
+    use opencv::prelude::*;
+    use opencv::videoio::VideoWriter;
+    let tmp = tempfile::tempdir().unwrap();
+    let folder = tmp.path().join("folder");
+    png_copy("outdoor-waves", &folder, 12);
+    let video = tmp.path().join("frames.avi");
+    let fourcc = VideoWriter::fourcc('M', 'J', 'P', 'G').unwrap();
+    let mut writer = VideoWriter::new(
+        video.to_str().unwrap(),
+        fourcc,
+        7.5,
+        Size::new(640, 480),
+        false,
+    )
+    .unwrap();
+    assert!(writer.is_opened().unwrap(), "OpenCV's MJPEG writer");
+    let src = open_dir(&folder);
+    let mut stamps = Vec::new();
+    for item in src.frames {
+        let FrameItem::Frame(raw) = item else {
+            panic!()
+        };
+        let f = raw.decode().unwrap();
+        stamps.push(f.timestamp_ns);
+        let mut mat = Mat::new_rows_cols_with_default(480, 640, CV_8UC1, 0.0.into()).unwrap();
+        mat.data_bytes_mut()
+            .unwrap()
+            .copy_from_slice(f.image.as_raw());
+        writer.write(&mat).unwrap();
+    }
+    writer.release().unwrap();
+    let f = open_dir(&folder);
+    let sensor = SensorYaml::new(&f.camera, &f.mount, 7.5, "video");
+    let sidecar = serde_json::json!({
+        "tag_family": "tag36h11",
+        "tags": [{"id": 0, "size_m": 0.12}],
+        "sensor": sensor,
+        "start_time_ns": stamps[0],
+    });
+    std::fs::write(
+        tmp.path().join("frames.yaml"),
+        serde_yaml::to_string(&sidecar).unwrap(),
+    )
+    .unwrap();
+    let (fs, folder_records) = run(open_dir(&folder), &ReplaySettings::default());
+    let (vs, video_records) = run(open_dir(&video), &ReplaySettings::default());
+    assert_eq!(vs.frames_read, 12);
+    assert_eq!(vs.frames_target_detected, fs.frames_target_detected);
+    for (i, (v, f)) in video_records.iter().zip(&folder_records).enumerate() {
+        // Frame i at start + round(i * 1e9 / rate).
+        let want = stamps[0] + (i as f64 * 1e9 / 7.5).round() as u64;
+        assert_eq!(v.timestamp_ns, want);
+        assert_eq!(v.detections.len(), f.detections.len());
+        for (a, b) in v.detections.iter().zip(&f.detections) {
+            // MJPEG is lossy: the corners move by JPEG noise, well under a pixel.
+            for (p, q) in a.detection.corners_px.iter().zip(&b.detection.corners_px) {
+                assert!((p - q).norm() < 0.5, "{p} vs {q}");
+            }
+        }
+    }
+}
+
+/// The EuRoC MH_01 cam0 calibration, as the EuRoC dataset's sensor.yaml gives it.
+const EUROC_SENSOR: &str = "\
+sensor_type: camera
+comment: VI-Sensor cam0 (MT9M034)
+T_BS:
+  cols: 4
+  rows: 4
+  data: [0.0148655429818, -0.999880929698, 0.00414029679422, -0.0216401454975,
+         0.999557249008, 0.0149672133247, 0.025715529948, -0.064676986768,
+        -0.0257744366974, 0.00375618835797, 0.999660727178, 0.00981073058949,
+         0.0, 0.0, 0.0, 1.0]
+rate_hz: 20
+resolution: [752, 480]
+camera_model: pinhole
+intrinsics: [458.654, 457.296, 367.215, 248.375]
+distortion_model: radial-tangential
+distortion_coefficients: [-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05]
+";
+
+fn hand_made(dir: &Path, index: &str) {
+    std::fs::create_dir_all(dir.join("cam0/data")).unwrap();
+    std::fs::create_dir_all(dir.join("groundtruth")).unwrap();
+    std::fs::write(dir.join("cam0/sensor.yaml"), EUROC_SENSOR).unwrap();
+    std::fs::write(
+        dir.join("dataset.yaml"),
+        "tag_family: tag36h11\ntags: [{id: 4, size_m: 0.2}, {id: 9, size_m: 0.1}]\ntarget_id: 9\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("cam0/data.csv"), index).unwrap();
+    let img = image::GrayImage::from_fn(752, 480, |x, y| image::Luma([((x + y) % 256) as u8]));
+    for t in [
+        1403636579763555584u64,
+        1403636579813555456,
+        1403636579863555584,
+    ] {
+        img.save(dir.join(format!("cam0/data/{t}.png"))).unwrap();
+    }
+    std::fs::write(
+        dir.join("groundtruth/data.csv"),
+        "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z [], v_RS_R_x [m s^-1]\n\
+         1403636579813555456, 4.688319, -1.786938, 0.783338, 0.534108, -0.153029, -0.827383, -0.082152, 0.1\n",
+    )
+    .unwrap();
+}
+
+#[test]
+fn euroc_reader_on_a_hand_made_folder() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    hand_made(
+        dir,
+        "#timestamp [ns],filename\n1403636579763555584,1403636579763555584.png\n\
+         1403636579813555456,1403636579813555456.png\n1403636579863555584,1403636579863555584.png\n",
+    );
+    let d = open_dir(dir);
+    assert_eq!((d.camera.width, d.camera.height), (752, 480));
+    assert_eq!(
+        [d.camera.fx, d.camera.fy, d.camera.cx, d.camera.cy],
+        [458.654, 457.296, 367.215, 248.375]
+    );
+    assert_eq!(
+        d.camera.distortion.as_array(),
+        [-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05, 0.0]
+    );
+    assert_eq!(d.rate_hz, Some(20.0));
+    // p_body = T_BS * p_cam: the camera's z axis is the third column of T_BS.
+    let z = d.mount.T_body_cam * nalgebra::Vector3::z();
+    assert!(
+        (z - nalgebra::Vector3::new(0.00414029679422, 0.025715529948, 0.999660727178)).norm()
+            < 1e-6
+    );
+    let t = d.mount.T_body_cam.translation.vector;
+    assert_eq!(
+        [t.x, t.y, t.z],
+        [-0.0216401454975, -0.064676986768, 0.00981073058949]
+    );
+    assert_eq!(d.spec.target(), Some(9));
+    assert_eq!(d.spec.size_m(4), Some(0.2));
+    let frames: Vec<_> = d
+        .frames
+        .map(|i| match i {
+            FrameItem::Frame(f) => f,
+            FrameItem::Skip(s) => panic!("{s:?}"),
+        })
+        .collect();
+    let stamps: Vec<_> = frames.iter().map(|f| f.timestamp_ns).collect();
+    assert_eq!(
+        stamps,
+        [
+            1403636579763555584,
+            1403636579813555456,
+            1403636579863555584
+        ]
+    );
+    // Ground truth only at its own time stamp; extra columns ignored.
+    assert!(frames[0].truth.is_none() && frames[2].truth.is_none());
+    let body = frames[1].truth.as_ref().unwrap().T_world_body.unwrap();
+    assert_eq!(body.translation.vector.x, 4.688319);
+    let q = body.rotation;
+    let n = (0.534108f64.powi(2) + 0.153029f64.powi(2) + 0.827383f64.powi(2) + 0.082152f64.powi(2))
+        .sqrt();
+    assert!((q.w - 0.534108 / n).abs() < 1e-12 && (q.j + 0.827383 / n).abs() < 1e-12);
+    let img = frames[2].clone().decode().unwrap().image;
+    assert_eq!(img.get_pixel(10, 3).0, [13]);
+
+    // A T_BS that is not a rotation: the error names the file and field.
+    let bad = EUROC_SENSOR.replace("0.0148655429818, -0.999880929698", "0.5, -0.999880929698");
+    std::fs::write(dir.join("cam0/sensor.yaml"), bad).unwrap();
+    let Err(e) = open(dir, &OpenOptions::default()) else {
+        panic!("bad T_BS")
+    };
+    let msg = e.to_string();
+    assert!(msg.contains("sensor.yaml") && msg.contains("T_BS"), "{msg}");
+    // An unknown field: file, line and column.
+    std::fs::write(
+        dir.join("cam0/sensor.yaml"),
+        format!("{EUROC_SENSOR}rate: 3\n"),
+    )
+    .unwrap();
+    let Err(DatasetError::Yaml { location, .. }) = open(dir, &OpenOptions::default()) else {
+        panic!("unknown field")
+    };
+    assert_eq!(
+        location.map(|l| l.0),
+        Some(EUROC_SENSOR.lines().count() + 1)
+    );
+}
+
+#[test]
+fn bad_frames_are_counted_with_reasons_and_replay_goes_on() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("d");
+    png_copy("indoor-approach", &dir, 10);
+    let data = dir.join("cam0/data");
+    let mut index: Vec<String> = std::fs::read_to_string(dir.join("cam0/data.csv"))
+        .unwrap()
+        .lines()
+        .map(String::from)
+        .collect();
+    let names: Vec<String> = index[1..]
+        .iter()
+        .map(|l| l.split(',').nth(1).unwrap().to_string())
+        .collect();
+    let name = |i: usize| names[i].clone();
+    // Frame 1 truncated, frame 2 missing, frame 3 not an image format we read.
+    let f1 = data.join(name(1));
+    let bytes = std::fs::read(&f1).unwrap();
+    std::fs::write(&f1, &bytes[..bytes.len() / 3]).unwrap();
+    std::fs::remove_file(data.join(name(2))).unwrap();
+    std::fs::write(data.join(name(3)), b"GIF89a\x01\x00\x01\x00\x00\x00\x00;").unwrap();
+    // Frame 5 listed again (duplicate), frame 4 listed after 6 (unsorted), a bad line.
+    let line4 = index[5].clone();
+    let line5 = index[6].clone();
+    index.insert(7, line5);
+    index.remove(5);
+    index.insert(7, line4);
+    index.push("12x,foo.png".into());
+    std::fs::write(dir.join("cam0/data.csv"), index.join("\n")).unwrap();
+    let (s, records) = run(open_dir(&dir), &ReplaySettings::default());
+    let count = |r: SkipReason| s.skipped.by_reason.get(r.name()).copied().unwrap_or(0);
+    assert_eq!(count(SkipReason::CorruptImage), 1, "{:?}", s.skipped);
+    assert_eq!(count(SkipReason::MissingFile), 1);
+    assert_eq!(count(SkipReason::UnknownEncoding), 1);
+    assert_eq!(count(SkipReason::DuplicateTimestamp), 1);
+    assert_eq!(count(SkipReason::UnsortedTimestamp), 1);
+    assert_eq!(count(SkipReason::BadRecord), 1);
+    assert_eq!(s.skipped.total, 6);
+    // Frames 0, 5, 6, 7, 8, 9 remain (4 came after 5), in time order.
+    assert_eq!(s.frames_read, 6);
+    assert!(records
+        .windows(2)
+        .all(|w| w[0].timestamp_ns < w[1].timestamp_ns));
+    let missing = s
+        .skipped
+        .entries
+        .iter()
+        .find(|e| e.reason == SkipReason::MissingFile)
+        .unwrap();
+    assert!(missing.place.contains(&name(2)), "{missing:?}");
+    let bad = s
+        .skipped
+        .entries
+        .iter()
+        .find(|e| e.reason == SkipReason::BadRecord)
+        .unwrap();
+    assert_eq!(bad.place, "cam0/data.csv:13 column 1");
+    assert!(bad.detail.contains("`12x`"));
+}
+
+fn quadboat(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_quadboat"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn nothing_readable_exits_non_zero_with_the_reason() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("d");
+    png_copy("indoor-approach", &dir, 3);
+    for e in std::fs::read_dir(dir.join("cam0/data")).unwrap() {
+        std::fs::remove_file(e.unwrap().path()).unwrap();
+    }
+    let out_dir = tmp.path().join("out");
+    let out = quadboat(&[
+        "replay",
+        dir.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("missing_file") && err.contains("no frame"),
+        "{err}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["skipped"]["by_reason"]["missing_file"], 3);
+
+    // A video that will not open: exit 2, the reason in the summary.
+    let video = tmp.path().join("broken.mp4");
+    std::fs::write(&video, b"not a video at all").unwrap();
+    let f = open_dir(&shipped("outdoor-waves"));
+    let sidecar = serde_json::json!({
+        "tag_family": "tag36h11",
+        "tags": [{"id": 0, "size_m": 0.12}],
+        "sensor": SensorYaml::new(&f.camera, &f.mount, 7.5, "video"),
+    });
+    std::fs::write(
+        tmp.path().join("broken.yaml"),
+        serde_yaml::to_string(&sidecar).unwrap(),
+    )
+    .unwrap();
+    let out = quadboat(&[
+        "replay",
+        video.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("broken.mp4") && err.contains("cannot open"),
+        "{err}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("summary.json")).unwrap()).unwrap();
+    assert!(s["error"].as_str().unwrap().contains("cannot open"));
+}
+
+/// CDR bytes of a 2x2 `sensor_msgs/msg/Image` (little endian) with `encoding`.
+fn image_cdr(encoding: &str, stamp_s: i32) -> Vec<u8> {
+    let mut b = vec![0x00, 0x01, 0x00, 0x00];
+    b.extend(stamp_s.to_le_bytes());
+    b.extend(0u32.to_le_bytes());
+    b.extend(1u32.to_le_bytes());
+    b.extend([0u8, 0, 0, 0]); // "" and padding to 4
+    b.extend(2u32.to_le_bytes());
+    b.extend(2u32.to_le_bytes());
+    let s = format!("{encoding}\0");
+    b.extend((s.len() as u32).to_le_bytes());
+    b.extend(s.as_bytes());
+    b.push(0); // is_bigendian
+    while (b.len() - 4) % 4 != 0 {
+        b.push(0);
+    }
+    b.extend(2u32.to_le_bytes()); // step
+    b.extend(4u32.to_le_bytes());
+    b.extend([1u8, 2, 3, 4]);
+    b
+}
+
+fn write_bag(path: &Path, channels: &[(&str, &str)], messages: &[(usize, u64, Vec<u8>)]) {
+    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    // Unchunked, uncompressed: each message is its own record, so a cut file keeps the
+    // messages before the cut.
+    let options = mcap::WriteOptions::new()
+        .compression(None)
+        .use_chunks(false);
+    let mut w = mcap::Writer::with_options(file, options).unwrap();
+    let ids: Vec<u16> = channels
+        .iter()
+        .map(|(topic, schema)| {
+            let s = w.add_schema(schema, "ros2msg", b"").unwrap();
+            w.add_channel(s, topic, "cdr", &Default::default()).unwrap()
+        })
+        .collect();
+    for (i, (ch, t, data)) in messages.iter().enumerate() {
+        w.write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id: ids[*ch],
+                sequence: i as u32,
+                log_time: *t,
+                publish_time: *t,
+            },
+            data,
+        )
+        .unwrap();
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn bad_bags_are_reported() {
+    let tmp = tempfile::tempdir().unwrap();
+    let f = open_dir(&shipped("indoor-approach"));
+    let mut sensor = SensorYaml::new(&f.camera, &f.mount, 15.0, "bag");
+    sensor.resolution = [2, 2];
+    sensor.intrinsics = [500.0, 500.0, 0.5, 0.5];
+    let sidecar = serde_yaml::to_string(&serde_json::json!({
+        "tag_family": "tag36h11",
+        "tags": [{"id": 0, "size_m": 0.12}],
+        "sensor": sensor,
+    }))
+    .unwrap();
+
+    // No image topic at all: an error listing what there is.
+    let bag = tmp.path().join("imu.mcap");
+    std::fs::write(tmp.path().join("imu.yaml"), &sidecar).unwrap();
+    write_bag(
+        &bag,
+        &[("/imu", "sensor_msgs/msg/Imu")],
+        &[(0, 1, vec![0, 1, 0, 0])],
+    );
+    let Err(e) = open(&bag, &OpenOptions::default()) else {
+        panic!("no image topic")
+    };
+    let msg = e.to_string();
+    assert!(
+        msg.contains("imu.mcap")
+            && msg.contains("no sensor_msgs/msg/Image")
+            && msg.contains("/imu (sensor_msgs/msg/Imu, 1 messages)"),
+        "{msg}"
+    );
+
+    // Unknown encoding, a truncated payload, and a good frame after them; the camera from
+    // the sidecar (no CameraInfo).
+    let bag = tmp.path().join("mixed.mcap");
+    std::fs::write(tmp.path().join("mixed.yaml"), &sidecar).unwrap();
+    let good = image_cdr("mono8", 3);
+    write_bag(
+        &bag,
+        &[("/cam/image", "sensor_msgs/msg/Image")],
+        &[
+            (0, 1_000_000_000, image_cdr("yuv422", 1)),
+            (0, 2_000_000_000, good[..good.len() - 3].to_vec()),
+            (0, 3_000_000_000, good.clone()),
+        ],
+    );
+    let (s, records) = run(open_dir(&bag), &ReplaySettings::default());
+    assert_eq!(s.frames_read, 1);
+    assert_eq!(records[0].timestamp_ns, 3_000_000_000);
+    assert_eq!(s.skipped.by_reason.get("unknown_encoding"), Some(&1));
+    assert_eq!(s.skipped.by_reason.get("bad_message"), Some(&1));
+    let enc = &s.skipped.entries[0];
+    assert!(
+        enc.detail.contains("yuv422") && enc.place == "/cam/image message 0",
+        "{enc:?}"
+    );
+
+    // A bag cut short: the frames before the cut, and the cut reported.
+    let bytes = std::fs::read(&bag).unwrap();
+    let cut = tmp.path().join("cut.mcap");
+    std::fs::write(tmp.path().join("cut.yaml"), &sidecar).unwrap();
+    let end = bytes
+        .windows(good.len())
+        .position(|w| w == good.as_slice())
+        .unwrap()
+        + 5;
+    std::fs::write(&cut, &bytes[..end]).unwrap();
+    let (s, _) = run(open_dir(&cut), &ReplaySettings::default());
+    assert_eq!(s.frames_read, 0);
+    assert_eq!(s.skipped.total, 3, "{:?}", s.skipped);
+    let last = s.skipped.entries.last().unwrap();
+    assert_eq!(last.reason, SkipReason::BadMessage);
+    assert!(last.detail.contains("cannot be read further"), "{last:?}");
+}
+
+#[test]
+fn record_then_replay_end_to_end() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mission = tmp.path().join("m.yaml");
+    let text = std::fs::read_to_string(shipped("missions/indoor-approach.yaml"))
+        .unwrap()
+        .replace("max_duration_s: 12", "max_duration_s: 2");
+    std::fs::write(&mission, text).unwrap();
+    let ds = [tmp.path().join("a"), tmp.path().join("b")];
+    for d in &ds {
+        let out = quadboat(&[
+            "record",
+            mission.to_str().unwrap(),
+            "--out",
+            d.to_str().unwrap(),
+            "--every",
+            "3",
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    // Deterministic: the same frames and truth, byte for byte.
+    for rel in [
+        "cam0/data.csv",
+        "groundtruth/tags.csv",
+        "groundtruth/data.csv",
+    ] {
+        let a = std::fs::read(ds[0].join(rel)).unwrap();
+        assert_eq!(a, std::fs::read(ds[1].join(rel)).unwrap(), "{rel}");
+    }
+    let index = std::fs::read_to_string(ds[0].join("cam0/data.csv")).unwrap();
+    // 2 s at 15 Hz, every 3rd frame.
+    assert_eq!(index.lines().count() - 1, 10, "{index}");
+    // Recording again into the same folder is refused, not overwritten.
+    let again = quadboat(&[
+        "record",
+        mission.to_str().unwrap(),
+        "--out",
+        ds[0].to_str().unwrap(),
+    ]);
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("already holds a dataset"));
+
+    let out_dir = tmp.path().join("r");
+    let out = quadboat(&[
+        "replay",
+        ds[0].to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--annotate",
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["frames_read"], 10);
+    assert_eq!(s["detection_rate"], 1.0);
+    let det = std::fs::read_to_string(out_dir.join("detections.csv")).unwrap();
+    assert!(det.starts_with("frame,timestamp_ns,id,hamming,decision_margin,p0_x_px"));
+    assert_eq!(det.lines().count(), 11);
+    let err = std::fs::read_to_string(out_dir.join("errors.csv")).unwrap();
+    assert_eq!(err.lines().count(), 11);
+    // Measured and true x_e agree to the bounds of the shipped datasets.
+    for line in err.lines().skip(1) {
+        let v: Vec<&str> = line.split(',').collect();
+        let (m, t): (f64, f64) = (v[3].parse().unwrap(), v[13].parse().unwrap());
+        assert!((m - t).abs() < 1e-3, "{line}");
+    }
+    assert_eq!(
+        std::fs::read_dir(out_dir.join("annotated"))
+            .unwrap()
+            .count(),
+        10
+    );
+}
