@@ -359,8 +359,11 @@ fn read_optional(path: &Path) -> Result<Option<String>, DatasetError> {
     }
 }
 
+/// One line of the image index: time stamp, image path, place for messages.
+type IndexEntry = Result<(u64, PathBuf, String), Skip>;
+
 /// Index entries of `cam0/data.csv` (or of the folder listing), with their bad lines.
-fn read_index(dir: &Path) -> Result<Vec<Result<(u64, PathBuf, String), Skip>>, DatasetError> {
+fn read_index(dir: &Path) -> Result<Vec<IndexEntry>, DatasetError> {
     let data_dir = dir.join("cam0/data");
     let index_path = dir.join("cam0/data.csv");
     if let Some(text) = read_optional(&index_path)? {

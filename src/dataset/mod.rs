@@ -200,7 +200,7 @@ impl PoseRecord {
         let [w, x, y, z] = self.q_wxyz;
         let q = Quaternion::new(w, x, y, z);
         let n = q.norm();
-        if !(n.is_finite() && n > 1e-9) || !self.t_m.iter().all(|v| v.is_finite()) {
+        if !(n.is_finite() && n > 1e-9 && self.t_m.iter().all(|v| v.is_finite())) {
             return None;
         }
         Some(Isometry3::from_parts(
