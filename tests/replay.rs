@@ -780,3 +780,74 @@ fn record_then_replay_end_to_end() {
         10
     );
 }
+
+#[test]
+fn mission_settle_decision_open_loop_matches_a_brute_force_scan() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mission = tmp.path().join("m.yaml");
+    std::fs::write(
+        &mission,
+        "name: open-loop\nworld:\n  targets:\n    - name: tag\n      position_m: [3.0, 3.0]\n      \
+         mass_kg: 1.0\n      diameter_m: 0.14\n      tags: [{family: tag36h11, id: 0, size_m: 0.12}]\n\
+         steps:\n  - name: servo\n    settle: {target: tag, tolerance_m: 0.05, tolerance_deg: 6, dwell_s: 3}\n    \
+         timeout_s: 20\n  - name: grab\n    pickup: {target: tag}\n",
+    )
+    .unwrap();
+    let out_dir = tmp.path().join("r");
+    let out = quadboat(&[
+        "replay",
+        shipped("indoor-approach").to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--mission",
+        mission.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("summary.json")).unwrap()).unwrap();
+    let d = &s["mission"][0];
+    // Brute force from errors.csv: the first frame at which every estimate since some frame
+    // >= 3 s earlier (and up to now) lies within 0.05 m of [0.42, 0] and 6 deg, with no gap.
+    let rows: Vec<(f64, Option<[f64; 3]>)> = std::fs::read_to_string(out_dir.join("errors.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            let t = v[1].parse::<f64>().unwrap() / 1e9;
+            let est = (!v[7].is_empty()).then(|| {
+                [
+                    v[7].parse().unwrap(),
+                    v[8].parse().unwrap(),
+                    v[9].parse().unwrap(),
+                ]
+            });
+            (t, est)
+        })
+        .collect();
+    let inside = |e: &Option<[f64; 3]>| {
+        e.is_some_and(|[x, y, psi]: [f64; 3]| {
+            (x - 0.42).abs() <= 0.05 && y.abs() <= 0.05 && psi.abs() <= 6f64.to_radians()
+        })
+    };
+    let t0 = rows[0].0;
+    let mut want = None;
+    'scan: for j in 0..rows.len() {
+        for i in 0..=j {
+            if rows[i..=j].iter().all(|r| inside(&r.1)) && rows[j].0 - rows[i].0 >= 3.0 - 1e-9 {
+                want = Some(rows[j].0 - t0);
+                break 'scan;
+            }
+        }
+    }
+    let want = want.expect("the indoor approach settles within 0.05 m for 3 s");
+    let got = d["settled_after_s"].as_f64().unwrap();
+    assert!((got - want).abs() < 1e-6, "{got} vs {want}");
+    assert_eq!(d["pickup_step"], "grab");
+    assert_eq!(d["pickup_attempt_after_s"].as_f64(), Some(got));
+}

@@ -4,8 +4,10 @@
 use anyhow::Context;
 use clap::Args;
 use quadboat::dataset::annotate::write_annotated;
+use quadboat::dataset::open_loop::{settle_decisions, DecisionSample};
 use quadboat::dataset::replay::{replay, FrameRecord, ReplayProgress, ReplaySettings};
 use quadboat::dataset::{open, OpenOptions};
+use quadboat::mission::spec::MissionSpec;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -34,6 +36,10 @@ pub struct ReplayArgs {
     /// Worker threads (0 = one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// A mission whose settle/pickup decision to run open loop on the recorded errors (its
+    /// estimator settings are used too).
+    #[arg(long)]
+    pub mission: Option<PathBuf>,
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
@@ -199,6 +205,10 @@ impl ReplayArgs {
                 .map_or("dataset".into(), |n| n.to_string_lossy().into_owned());
             PathBuf::from("replays").join(name)
         });
+        let mission = match &self.mission {
+            Some(p) => Some(MissionSpec::load(p).context("--mission")?),
+            None => None,
+        };
         let options = OpenOptions {
             topic: self.topic.clone(),
         };
@@ -232,12 +242,16 @@ impl ReplayArgs {
         let err_path = out_dir.join("errors.csv");
         let mut det_csv = csv_writer(&det_path, &DETECTIONS_HEADER)?;
         let mut err_csv = csv_writer(&err_path, &ERRORS_HEADER)?;
-        let settings = ReplaySettings {
+        let mut settings = ReplaySettings {
             decimate: self.decimate,
             every: self.every,
             threads: self.threads,
             ..ReplaySettings::default()
         };
+        if let Some(m) = &mission {
+            settings.estimator = m.perception.estimator.clone();
+        }
+        let mut samples: Vec<DecisionSample> = Vec::new();
         let camera = dataset.camera.clone();
         let spec = dataset.spec.clone();
         let expected = dataset.expected_entries;
@@ -257,6 +271,10 @@ impl ReplayArgs {
                 err_csv
                     .write_record(error_row(record))
                     .map_err(|e| format!("{}: {e}", err_path.display()))?;
+                samples.push(DecisionSample {
+                    timestamp_ns: record.timestamp_ns,
+                    estimate: record.estimate.as_ref().map(|e| e.error),
+                });
                 if annotate {
                     let path = annotate_dir.join(format!("{}.png", record.timestamp_ns));
                     write_annotated(&path, frame, record, &camera, &spec)?;
@@ -282,8 +300,13 @@ impl ReplayArgs {
         }
         det_csv.flush()?;
         err_csv.flush()?;
+        let decisions = mission.as_ref().map(|m| settle_decisions(m, &samples));
+        let mut json = serde_json::to_value(&summary)?;
+        if let (Some(d), Some(obj)) = (&decisions, json.as_object_mut()) {
+            obj.insert("mission".into(), serde_json::to_value(d)?);
+        }
         let summary_path = out_dir.join("summary.json");
-        std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)?)
+        std::fs::write(&summary_path, serde_json::to_string_pretty(&json)?)
             .with_context(|| format!("writing {}", summary_path.display()))?;
 
         let mut stdout = std::io::stdout().lock();
@@ -312,6 +335,26 @@ impl ReplayArgs {
                     tr.stats.median * 1e3,
                     tr.p95 * 1e3
                 )?;
+            }
+        }
+        for d in decisions.iter().flatten() {
+            match d.settled_after_s {
+                Some(t) => writeln!(
+                    stdout,
+                    "step {}: settled {t:.2} s after the first frame{}",
+                    d.step,
+                    d.pickup_step.as_ref().map_or(String::new(), |p| format!(
+                        "; pickup `{p}` would start then"
+                    ))
+                )?,
+                None => writeln!(
+                    stdout,
+                    "step {}: not settled{} (longest hold {:.2} s of {:.2} s)",
+                    d.step,
+                    if d.timed_out { ", timed out" } else { "" },
+                    d.longest_hold_s,
+                    d.dwell_s
+                )?,
             }
         }
         for s in &summary.skipped.entries {

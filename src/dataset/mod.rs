@@ -20,6 +20,7 @@ pub mod annotate;
 pub mod cdr;
 pub mod euroc;
 pub mod mcap;
+pub mod open_loop;
 pub mod replay;
 pub mod video;
 
