@@ -72,7 +72,7 @@ pub fn settle_decisions(mission: &MissionSpec, samples: &[DecisionSample]) -> Ve
             pickup_attempt_after_s: None,
         };
         for s in samples {
-            let t_s = (s.timestamp_ns - t0) as f64 / 1e9;
+            let t_s = s.timestamp_ns.saturating_sub(t0) as f64 / 1e9;
             if step.timeout_s.is_some_and(|limit| t_s > limit) {
                 decision.timed_out = true;
                 break;
