@@ -12,7 +12,10 @@ use std::hint::black_box;
 use std::path::PathBuf;
 
 fn dataset() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/datasets/outdoor-waves"))
+    PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/datasets/outdoor-waves"
+    ))
 }
 
 fn run(decimate: f32, threads: usize) -> usize {

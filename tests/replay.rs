@@ -421,6 +421,18 @@ fn euroc_reader_on_a_hand_made_folder() {
     let img = frames[2].clone().decode().unwrap().image;
     assert_eq!(img.get_pixel(10, 3).0, [13]);
 
+    // Without cam0/data.csv: the images in name order, their names as time stamps.
+    std::fs::remove_file(dir.join("cam0/data.csv")).unwrap();
+    let listed: Vec<u64> = open_dir(dir)
+        .frames
+        .map(|i| match i {
+            FrameItem::Frame(f) => f.timestamp_ns,
+            FrameItem::Skip(s) => panic!("{s:?}"),
+        })
+        .collect();
+    assert_eq!(listed, stamps);
+    std::fs::write(dir.join("cam0/sensor.yaml"), EUROC_SENSOR).unwrap();
+
     // A T_BS that is not a rotation: the error names the file and field.
     let bad = EUROC_SENSOR.replace("0.0148655429818, -0.999880929698", "0.5, -0.999880929698");
     std::fs::write(dir.join("cam0/sensor.yaml"), bad).unwrap();
@@ -779,6 +791,15 @@ fn record_then_replay_end_to_end() {
             .count(),
         10
     );
+    // The outline is drawn through the detected corners: green there, on a grey frame.
+    let first = det.lines().nth(1).unwrap();
+    let v: Vec<&str> = first.split(',').collect();
+    let (x, y): (f64, f64) = (v[5].parse().unwrap(), v[6].parse().unwrap());
+    let png = image::open(out_dir.join("annotated").join(format!("{}.png", v[1])))
+        .unwrap()
+        .to_rgb8();
+    let [r, g, b] = png.get_pixel(x.floor() as u32, y.floor() as u32).0;
+    assert!(g > 200 && r < 60 && b < 60, "{r} {g} {b} at {x} {y}");
 }
 
 #[test]

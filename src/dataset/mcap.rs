@@ -1,12 +1,13 @@
 //! ROS 2 bags in MCAP: the frames of one `sensor_msgs/msg/Image` or
 //! `sensor_msgs/msg/CompressedImage` topic, with the camera from a `CameraInfo` topic.
 //!
-//! The bag is scanned once to list its channels and find the first `CameraInfo`; the frames
-//! are then streamed from a reader thread (a bounded channel keeps memory flat). A frame's
-//! time is its header stamp, or the message's log time when the stamp is zero. The tags and
-//! the camera mount come from the sidecar `NAME.yaml` ([`super::SidecarYaml`]); without a
-//! `sensor` there the mount is the default looking-down one. A bag that breaks off part way
-//! gives the frames before the break and one [`Skip`] for the break.
+//! The bag is read into memory whole and scanned once to list its channels and find the first
+//! `CameraInfo`; the frames are then streamed from a reader thread (a bounded channel keeps
+//! few messages in flight). A frame's time is its header stamp, or the message's log time when
+//! the stamp is zero. The tags and the camera mount come from the sidecar `NAME.yaml`
+//! ([`super::SidecarYaml`]); without a `sensor` there the mount is the default looking-down
+//! one. A bag that breaks off part way gives the frames before the break and one [`Skip`] for
+//! the break.
 
 use super::cdr::{decode_camera_info, decode_compressed, decode_image};
 use super::{

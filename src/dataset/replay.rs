@@ -158,8 +158,9 @@ pub struct TruthSummary {
     pub frames_target_in_truth: usize,
     /// Of those, frames where it was detected.
     pub frames_target_detected: usize,
-    /// Detections of ids that the frame's truth does not list.
-    pub false_detections: usize,
+    /// Detections of ids that the frame's truth does not list: false positives, or a tag
+    /// only partly in the image (the truth lists whole tags only).
+    pub detections_not_in_truth: usize,
     /// Corner error of the tracked tag, px.
     pub corner_error_px: Option<SeriesStats>,
     /// Translation error of `T_cam_tag`, m.
@@ -393,7 +394,7 @@ impl Walker {
         let truth = frame.truth.as_ref()?;
         self.any_truth = true;
         self.truth.frames_with_truth += 1;
-        self.truth.false_detections += records
+        self.truth.detections_not_in_truth += records
             .iter()
             .filter(|r| !truth.tags.iter().any(|t| t.id == r.detection.id))
             .count();
