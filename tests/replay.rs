@@ -133,6 +133,21 @@ fn detections_do_not_depend_on_threads_or_batches() {
     )
     .1;
     assert_eq!(corner_rows(&one), corner_rows(&two));
+    // --every 3: frames 0, 3, 6, ... with the same detections as in the full run.
+    let (s, third) = run(
+        open_dir(&shipped("outdoor-waves")),
+        &ReplaySettings {
+            every: 3,
+            ..ReplaySettings::default()
+        },
+    );
+    assert_eq!((s.frames_read, s.frames_not_selected), (30, 60));
+    let want: Vec<_> = two.iter().step_by(3).cloned().collect();
+    assert_eq!(
+        third.iter().map(|r| r.index).collect::<Vec<_>>(),
+        want.iter().map(|r| r.index).collect::<Vec<_>>()
+    );
+    assert_eq!(corner_rows(&third), corner_rows(&want));
 }
 
 /// `(timestamp, id, corners)` of every detection.
