@@ -46,7 +46,10 @@ fn run(dataset: Dataset, settings: &ReplaySettings) -> (ReplaySummary, Vec<Frame
 /// Bounds on a shipped dataset (640x480, f = 500 px, tag 0.12 m seen from z ~ 0.44 m, so
 /// one pixel is 0.9 mm on the tag plane and the tag edge ~136 px):
 /// - corner error: the renderer's round trip is within 0.18 px (perception tests, PNG); the
-///   JPEG (quality 80) adds quantisation noise, so p95 <= 0.25 px and max <= 0.4 px;
+///   JPEG (quality 80) adds quantisation noise, so p95 <= 0.25 px and max <= 0.4 px. Where sun
+///   glare (outdoor: +120 grey levels at its centre) pushes the tag's white border into
+///   saturation, the clipped side of an edge moves the edge's mid-grey point by up to half the
+///   one-pixel edge width, so `corner_max_px` is 0.4 + 0.2 there (the p95 bound is the same);
 /// - lateral body error `x_e`, `y_e`: the tag centre's error is about the corner error times
 ///   z/f, 0.25 px * 0.9 mm/px = 0.22 mm; p95 <= 0.5 mm, max <= 1 mm;
 /// - heading `psi_e`: 0.25 px of corner error across a 136 px edge is 1.8 mrad; p95 <= 3
@@ -57,7 +60,7 @@ fn run(dataset: Dataset, settings: &ReplaySettings) -> (ReplaySummary, Vec<Frame
 ///   of a single-tag pose (the two IPPE solutions lie close); p95 <= 0.1 rad;
 /// - detection: every frame whose truth has the whole tag in view (the renderer draws it
 ///   sharp and unoccluded), allowing one miss in the ~80-90 frames: rate >= 0.98.
-fn check_shipped_bounds(name: &str, s: &ReplaySummary) {
+fn check_shipped_bounds(name: &str, s: &ReplaySummary, corner_max_px: f64) {
     assert_eq!(s.frames_read, 90, "{name}");
     assert_eq!(s.skipped.total, 0, "{name}: {:?}", s.skipped.entries);
     let t = s.truth.as_ref().expect("ground truth");
@@ -66,7 +69,10 @@ fn check_shipped_bounds(name: &str, s: &ReplaySummary) {
     let rate = s.detection_rate.unwrap();
     assert!(rate >= 0.98, "{name}: detection rate {rate}");
     let c = t.corner_error_px.unwrap();
-    assert!(c.p95 <= 0.25 && c.stats.max <= 0.4, "{name}: corners {c:?}");
+    assert!(
+        c.p95 <= 0.25 && c.stats.max <= corner_max_px,
+        "{name}: corners {c:?}"
+    );
     for (what, e) in [("x_e", t.x_e_error_m), ("y_e", t.y_e_error_m)] {
         let e = e.unwrap();
         assert!(
@@ -93,7 +99,7 @@ fn shipped_indoor_dataset_within_bounds() {
         open_dir(&shipped("indoor-approach")),
         &ReplaySettings::default(),
     );
-    check_shipped_bounds("indoor-approach", &s);
+    check_shipped_bounds("indoor-approach", &s, 0.4);
     // Frames in time order, all with an estimate once the filter has started.
     assert!(records
         .windows(2)
@@ -110,7 +116,7 @@ fn shipped_outdoor_dataset_within_bounds() {
             ..ReplaySettings::default()
         },
     );
-    check_shipped_bounds("outdoor-waves", &s);
+    check_shipped_bounds("outdoor-waves", &s, 0.6);
 }
 
 #[test]
