@@ -33,6 +33,7 @@
 pub mod config;
 pub mod control;
 pub mod dataset;
+pub mod eval;
 pub mod mission;
 pub mod model;
 pub mod perception;
