@@ -438,3 +438,19 @@ fn crossbar_and_low_obstacle_postures() {
         assert!((got - expect).abs() < 1e-12);
     }
 }
+
+/// A configuration near the stretched leg where the cosine form of the knee angle lost digits
+/// (the LEP came back 2.9e-12 m off); the half-angle form returns it exactly.
+#[test]
+fn ik_keeps_precision_near_the_stretched_leg() {
+    let g = LegGeometry::default();
+    let l = JointLimits::default();
+    let q = LegJoints::new(0.0, 0.719069977593213, -0.45873937022430933, 0.0);
+    let p = lep_leg0(&g, &q);
+    for near in [q, LegJoints::default()] {
+        let back = ik_leg(&g, &l, &p, 0.0, &near).unwrap();
+        assert!((lep_leg0(&g, &back) - p).norm() < 1e-12, "{back:?}");
+        assert!((back.hfe_rad - q.hfe_rad).abs() < 1e-9, "{back:?}");
+        assert!((back.kfe_rad - q.kfe_rad).abs() < 1e-9, "{back:?}");
+    }
+}

@@ -539,9 +539,13 @@ pub fn ik_leg(
             max_m,
         });
     }
-    // Law of cosines for the angle delta between the shank and the thigh directions.
-    let cos_delta = ((dist * dist - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-1.0, 1.0);
-    let delta_abs = cos_delta.acos();
+    // The angle delta between the shank and the thigh directions, from the law of cosines in
+    // its half-angle form, tan^2(delta/2) = ((l1+l2)^2 - d^2) / (d^2 - (l1-l2)^2): products of
+    // differences keep full precision near the stretched and folded ends, where acos of the
+    // cosine loses digits.
+    let stretched = (max_m - dist).max(0.0) * (max_m + dist);
+    let folded = (dist - min_m).max(0.0) * (dist + min_m);
+    let delta_abs = 2.0 * stretched.sqrt().atan2(folded.sqrt());
     let span_dir = span.y.atan2(span.x);
 
     let mut best: Option<(f64, LegJoints)> = None;
