@@ -12,5 +12,5 @@ parameters:
   - path: camera.glare.center_px[1]
     uniform: {low: 40, high: 240}
 sweep:
-  - path: glare_peak
-    values: [0.0, 0.3, 0.6, 0.9]
+  - path: glare_peak_grey
+    values: [0, 60, 120, 180]   # grey levels added at the spot's centre

@@ -20,7 +20,7 @@ world:
       tags: [{family: tag36h11, id: 0, size_m: 0.12}]
 localization: {kind: gps, rate_hz: 10, position_noise_m: 0.02, heading_noise_deg: 1.0}
 camera:
-  glare: {center_px: [420, 150], radius_px: 80, peak: 0.6}
+  glare: {center_px: [420, 150], radius_px: 80, peak_grey: 100}
 perception:
   mode: rendered
   # The target's inertial fix combines the camera (rocked by the waves) with the 2 cm GPS fix:

@@ -20,7 +20,7 @@ world:
 localization: {kind: gps, rate_hz: 10, position_noise_m: 0.02, heading_noise_deg: 1.0}
 camera:
   noise_sigma: 3.0
-  glare: {center_px: [450, 130], radius_px: 60, peak: 120}
+  glare: {center_px: [450, 130], radius_px: 60, peak_grey: 120}
 perception: {mode: rendered}
 start:
   position_m: [2.06, 1.02]

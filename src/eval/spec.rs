@@ -73,8 +73,8 @@ pub const ALIASES: &[(&str, &str, &str)] = &[
         "wave peak period, s",
     ),
     (
-        "glare_peak",
-        "camera.glare.peak",
+        "glare_peak_grey",
+        "camera.glare.peak_grey",
         "sun glare brightness, grey levels (rendered mode; the mission must have a glare)",
     ),
     (

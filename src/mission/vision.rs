@@ -57,7 +57,7 @@ pub struct CameraSpec {
     pub noise_sigma: f64,
     /// Exposure factor (rendered mode).
     pub exposure: f64,
-    /// Specular sun glare `{center_px, radius_px, peak}` (rendered mode).
+    /// Specular sun glare `{center_px, radius_px, peak_grey}` (rendered mode).
     pub glare: Option<Glare>,
 }
 

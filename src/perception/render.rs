@@ -80,8 +80,9 @@ pub struct Glare {
     pub center_px: [f64; 2],
     /// Standard deviation of the spot, pixels.
     pub radius_px: f64,
-    /// Added grey level at the centre (before clipping).
-    pub peak: f64,
+    /// Grey levels added at the centre, on the 0-255 scale of the image (before clipping):
+    /// 100 or more washes the tag's black cells out to mid grey.
+    pub peak_grey: f64,
 }
 
 /// A disk in the tag plane hiding part of the tag (a hand, weed, a wave crest).
@@ -158,7 +159,7 @@ impl Validate for RenderSettings {
         }
         if let Some(g) = &self.glare {
             check_positive("radius_px", g.radius_px).map_err(|e| e.within("glare"))?;
-            check_non_negative("peak", g.peak).map_err(|e| e.within("glare"))?;
+            check_non_negative("peak_grey", g.peak_grey).map_err(|e| e.within("glare"))?;
         }
         Ok(())
     }
@@ -695,7 +696,7 @@ fn add_glare(img: &mut [f32], w: usize, h: usize, g: &Glare) {
         let dy = y as f64 - g.center_px[1];
         for x in x0..x1 {
             let dx = x as f64 - g.center_px[0];
-            img[y * w + x] += (g.peak * (-(dx * dx + dy * dy) * inv).exp()) as f32;
+            img[y * w + x] += (g.peak_grey * (-(dx * dx + dy * dy) * inv).exp()) as f32;
         }
     }
 }
@@ -795,7 +796,7 @@ mod tests {
             glare: Some(Glare {
                 center_px: [150.0, 100.0],
                 radius_px: 30.0,
-                peak: 0.5,
+                peak_grey: 60.0,
             }),
             ..RenderSettings::default()
         };
@@ -925,7 +926,7 @@ mod tests {
             glare: Some(Glare {
                 center_px: [40.0, 40.0],
                 radius_px: 5.0,
-                peak: 100.0,
+                peak_grey: 100.0,
             }),
             ..base.clone()
         })
