@@ -1,13 +1,6 @@
 //! The `quadboat` binary end to end: outputs, exit statuses and error messages.
 
-use std::process::{Command, Output};
-
-fn quadboat(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_quadboat"))
-        .args(args)
-        .output()
-        .expect("the quadboat binary runs")
-}
+use crate::support::quadboat;
 
 #[test]
 fn vehicle_json_reports_the_envelope_and_reach() {

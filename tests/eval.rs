@@ -2,19 +2,13 @@
 //! across job counts, shards and resumption, parameters reaching the mission, and the errors
 //! bad campaign files give.
 
+use crate::support::quadboat;
 use quadboat::eval::runner::{read_trials, trial_mission, TRIALS_FILE};
 use quadboat::eval::sample::trial_seed;
 use quadboat::eval::spec::{mission_from_value, Campaign};
 use quadboat::eval::stats::{wilson_interval, Z95};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn quadboat(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_quadboat"))
-        .args(args)
-        .output()
-        .expect("the quadboat binary runs")
-}
+use std::process::Output;
 
 fn corpus_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/campaigns")

@@ -4,15 +4,9 @@
 //! `# expect: <fragment> @ <line>`: the message must name the file, point at that 1-based
 //! line (`file:line:`) and contain the fragment. Every `valid-*.yaml` must pass `check`.
 
+use crate::support::quadboat;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn quadboat(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_quadboat"))
-        .args(args)
-        .output()
-        .expect("the quadboat binary runs")
-}
+use std::process::Output;
 
 fn corpus_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/missions")

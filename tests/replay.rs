@@ -3,6 +3,7 @@
 //! `scripts/setup`) against the same frames as a folder, a video through OpenCV, the EuRoC
 //! reader on a hand-made folder, every bad-input case, and `record` / `replay` end to end.
 
+use crate::support::quadboat;
 use quadboat::dataset::euroc::{EurocWriter, ImageFormat, SensorYaml};
 use quadboat::dataset::replay::{replay, FrameRecord, ReplaySettings, ReplaySummary};
 use quadboat::dataset::{open, Dataset, DatasetError, FrameItem, OpenOptions, SkipReason};
@@ -536,13 +537,6 @@ fn bad_frames_are_counted_with_reasons_and_replay_goes_on() {
         .unwrap();
     assert_eq!(bad.place, "cam0/data.csv:13 column 1");
     assert!(bad.detail.contains("`12x`"));
-}
-
-fn quadboat(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_quadboat"))
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 #[test]

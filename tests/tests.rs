@@ -10,4 +10,5 @@ mod mpc;
 mod perception;
 mod replay;
 mod sim;
+mod support;
 mod telemetry;
