@@ -318,9 +318,15 @@ impl ReplayArgs {
             summary.frames_read,
             summary.skipped.total,
             summary.frames_target_detected,
-            summary
-                .detection_rate
-                .map_or("no rate".into(), |r| format!("{:.1} %", r * 100.0)),
+            match (summary.detection_rate, &summary.truth) {
+                (None, _) => "no rate".to_string(),
+                (Some(r), Some(t)) => format!(
+                    "{:.1} % of the {} frames the ground truth has it in view",
+                    r * 100.0,
+                    t.frames_target_in_truth
+                ),
+                (Some(r), None) => format!("{:.1} % of the frames read", r * 100.0),
+            },
             summary.frames_per_s,
             out_dir.display()
         )?;
