@@ -2,7 +2,9 @@
 //! circle, at N = 10, 20, 40, against a baseline that rebuilds the solver every step. A
 //! separate timed loop prints the median and 99th percentile of 2000 steps and the
 //! interior-point iteration counts, also for the other slack grouping and without state
-//! bounds.
+//! bounds. `clarabel_only` turns off the equality-constrained first solve
+//! (`MpcSettings::equality_first`): every step calls Clarabel, as before it existed; the
+//! `eq_share` column is the share of steps the equality-constrained solve answered.
 
 use criterion::{black_box, BenchmarkId, Criterion};
 use nalgebra::Vector3;
@@ -60,15 +62,21 @@ struct Loop {
 }
 
 impl Loop {
-    fn new(n: usize, mode: UpdateMode) -> Self {
-        Self::with_state_bounds(n, mode, Some(SlackGrouping::PerStage))
+    fn new(n: usize, mode: UpdateMode, equality_first: bool) -> Self {
+        Self::with_state_bounds(n, mode, Some(SlackGrouping::PerStage), equality_first)
     }
 
     /// `state_rows`: `None` drops the soft state rows and slacks, to show their cost.
-    fn with_state_bounds(n: usize, mode: UpdateMode, state_rows: Option<SlackGrouping>) -> Self {
+    fn with_state_bounds(
+        n: usize,
+        mode: UpdateMode,
+        state_rows: Option<SlackGrouping>,
+        equality_first: bool,
+    ) -> Self {
         let mut settings = MpcSettings {
             horizon_steps: n,
             update_mode: mode,
+            equality_first,
             ..MpcSettings::default()
         };
         match state_rows {
@@ -110,11 +118,15 @@ impl Loop {
 fn bench_steps(c: &mut Criterion) {
     let mut group = c.benchmark_group("mpc_step");
     for n in [10, 20, 40] {
-        let mut lp = Loop::new(n, UpdateMode::InPlace);
+        let mut lp = Loop::new(n, UpdateMode::InPlace, true);
         group.bench_with_input(BenchmarkId::new("in_place", n), &n, |b, _| {
             b.iter(|| lp.step())
         });
-        let mut lp = Loop::new(n, UpdateMode::Rebuild);
+        let mut lp = Loop::new(n, UpdateMode::InPlace, false);
+        group.bench_with_input(BenchmarkId::new("clarabel_only", n), &n, |b, _| {
+            b.iter(|| lp.step())
+        });
+        let mut lp = Loop::new(n, UpdateMode::Rebuild, false);
         group.bench_with_input(BenchmarkId::new("rebuild", n), &n, |b, _| {
             b.iter(|| lp.step())
         });
@@ -130,17 +142,31 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 fn tail_report() {
     println!("\n2000 closed-loop steps per case (wall clock, this machine):");
     println!(
-        "{:<10} {:>12} {:>4} {:>12} {:>12} {:>12} {:>10} {:>10}",
-        "mode", "state_rows", "N", "median_us", "p99_us", "max_us", "iter_mean", "iter_max"
+        "{:<10} {:>12} {:>6} {:>4} {:>12} {:>12} {:>12} {:>10} {:>10} {:>8}",
+        "mode",
+        "state_rows",
+        "eq_1st",
+        "N",
+        "median_us",
+        "p99_us",
+        "max_us",
+        "iter_mean",
+        "iter_max",
+        "eq_share"
     );
     for n in [10, 20, 40] {
-        for (mode, bounds) in [
-            (UpdateMode::InPlace, Some(SlackGrouping::PerStage)),
-            (UpdateMode::Rebuild, Some(SlackGrouping::PerStage)),
-            (UpdateMode::InPlace, Some(SlackGrouping::PerComponent)),
-            (UpdateMode::InPlace, None),
+        for (mode, bounds, equality_first) in [
+            (UpdateMode::InPlace, Some(SlackGrouping::PerStage), true),
+            (UpdateMode::InPlace, Some(SlackGrouping::PerStage), false),
+            (UpdateMode::Rebuild, Some(SlackGrouping::PerStage), false),
+            (
+                UpdateMode::InPlace,
+                Some(SlackGrouping::PerComponent),
+                false,
+            ),
+            (UpdateMode::InPlace, None, false),
         ] {
-            let mut lp = Loop::with_state_bounds(n, mode, bounds);
+            let mut lp = Loop::with_state_bounds(n, mode, bounds, equality_first);
             for _ in 0..50 {
                 lp.step();
             }
@@ -153,21 +179,25 @@ fn tail_report() {
                 iters.push(it);
             }
             times.sort_by(f64::total_cmp);
+            let stats = lp.mpc.stats();
+            let eq_share = stats.equality_solves as f64 / stats.solves.max(1) as f64;
             let mean_it = iters.iter().map(|&i| f64::from(i)).sum::<f64>() / iters.len() as f64;
             println!(
-                "{:<10} {:>12} {:>4} {:>12.1} {:>12.1} {:>12.1} {:>10.2} {:>10}",
+                "{:<10} {:>12} {:>6} {:>4} {:>12.1} {:>12.1} {:>12.1} {:>10.2} {:>10} {:>8.3}",
                 format!("{mode:?}"),
                 match bounds {
                     Some(SlackGrouping::PerStage) => "per_stage",
                     Some(SlackGrouping::PerComponent) => "per_comp",
                     None => "none",
                 },
+                equality_first,
                 n,
                 percentile(&times, 0.5),
                 percentile(&times, 0.99),
                 times[times.len() - 1],
                 mean_it,
-                iters.iter().max().copied().unwrap_or(0)
+                iters.iter().max().copied().unwrap_or(0),
+                eq_share
             );
         }
     }

@@ -248,15 +248,24 @@ fn first_input_matches_riccati_lqr_at_the_zero_point() {
         }
         let x0 = Vector3::new(0.15, -0.125, 0.49);
         let lqr = -k_gain * x0;
-        let mut mpc = Mpc::new(s).unwrap();
-        let out = mpc.step(&x0, &hold(Pose2::default(), n)).unwrap();
-        assert_eq!(out.status, MpcStatus::Solved);
-        let diff = (out.command - lqr).norm();
-        assert!(
-            diff < 1e-6,
-            "N = {n}: MPC {:?} LQR {lqr:?} diff {diff}",
-            out.command
-        );
+        // Both paths: the equality-constrained solve (no bound can be active here) and
+        // Clarabel alone.
+        for equality_first in [true, false] {
+            let mut mpc = Mpc::new(MpcSettings {
+                equality_first,
+                ..s.clone()
+            })
+            .unwrap();
+            let out = mpc.step(&x0, &hold(Pose2::default(), n)).unwrap();
+            assert_eq!(out.status, MpcStatus::Solved);
+            assert_eq!(mpc.stats().equality_solves, u64::from(equality_first));
+            let diff = (out.command - lqr).norm();
+            assert!(
+                diff < 1e-6,
+                "N = {n}, equality_first {equality_first}: MPC {:?} LQR {lqr:?} diff {diff}",
+                out.command
+            );
+        }
     }
 }
 
@@ -345,23 +354,34 @@ fn first_input_matches_dense_kkt_on_time_varying_linearisation() {
         ..unconstrained(20)
     };
     let n = s.horizon_steps;
-    let mut mpc = Mpc::new(s.clone()).unwrap();
-    let mut pose = pose_from_error(&Vector3::new(0.12, -0.1, 0.4), &circle(0.0, n)[0].pose);
-    let mut checked_nonzero_point = false;
-    for step in 0..6 {
-        let reference = circle(step as f64 * TS, n);
-        let x0 = pose.error_to(&reference[0].pose);
-        let out = mpc.step(&x0, &reference).unwrap();
-        assert_eq!(out.status, MpcStatus::Solved);
-        let (xbar, ubar) = mpc.linearisation_point();
-        checked_nonzero_point |= step > 0 && xbar[1].norm() > 1e-2;
-        let truth = dense_kkt_first_input(&s, &x0, xbar, ubar, &reference);
-        let diff = (out.command - truth).norm();
-        assert!(diff < 1e-6, "step {step}: diff {diff}");
-        // Move the vehicle somewhat off the plan so the next linearisation matters.
-        pose = propagate(&pose, &(0.7 * out.command), TS);
+    for equality_first in [true, false] {
+        let s = MpcSettings {
+            equality_first,
+            ..s.clone()
+        };
+        let mut mpc = Mpc::new(s.clone()).unwrap();
+        let mut pose = pose_from_error(&Vector3::new(0.12, -0.1, 0.4), &circle(0.0, n)[0].pose);
+        let mut checked_nonzero_point = false;
+        for step in 0..6 {
+            let reference = circle(step as f64 * TS, n);
+            let x0 = pose.error_to(&reference[0].pose);
+            let out = mpc.step(&x0, &reference).unwrap();
+            assert_eq!(out.status, MpcStatus::Solved);
+            let (xbar, ubar) = mpc.linearisation_point();
+            checked_nonzero_point |= step > 0 && xbar[1].norm() > 1e-2;
+            let truth = dense_kkt_first_input(&s, &x0, xbar, ubar, &reference);
+            let diff = (out.command - truth).norm();
+            assert!(
+                diff < 1e-6,
+                "step {step}, equality_first {equality_first}: diff {diff}"
+            );
+            // Move the vehicle somewhat off the plan so the next linearisation matters.
+            pose = propagate(&pose, &(0.7 * out.command), TS);
+        }
+        assert!(checked_nonzero_point);
+        let expected = if equality_first { 6 } else { 0 };
+        assert_eq!(mpc.stats().equality_solves, expected);
     }
-    assert!(checked_nonzero_point);
 }
 
 #[test]
@@ -692,4 +712,128 @@ fn solver_options_and_slack_groupings_give_the_bound_free_optimum() {
             "variant {which}: largest plan difference {worst}"
         );
     }
+}
+
+/// SplitMix64: a seeded source of uniform numbers for the random problems below.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[lo, hi)`.
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn vector(&mut self, half_width: [f64; 3]) -> Vector3<f64> {
+        Vector3::from_fn(|i, _| self.uniform(-half_width[i], half_width[i]))
+    }
+}
+
+/// How far a plan stays inside the QP's bounds: the smallest distance of an input to its box
+/// and of a state `eta_e[1..=N]` to its soft box (negative when outside).
+fn bound_margin(s: &MpcSettings, eta_e: &[Vector3<f64>], v: &[Vector3<f64>]) -> f64 {
+    let box_margin = |x: &Vector3<f64>, lo: &[f64; 3], hi: &[f64; 3]| {
+        (0..3)
+            .map(|i| (x[i] - lo[i]).min(hi[i] - x[i]))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let inputs = v
+        .iter()
+        .map(|vk| box_margin(vk, &s.v_min, &s.v_max))
+        .fold(f64::INFINITY, f64::min);
+    let states = s.state_bounds.as_ref().map_or(f64::INFINITY, |b| {
+        eta_e[1..]
+            .iter()
+            .map(|x| box_margin(x, &b.eta_e_min, &b.eta_e_max))
+            .fold(f64::INFINITY, f64::min)
+    });
+    inputs.min(states)
+}
+
+#[test]
+fn equality_first_equals_clarabel_on_random_problems() {
+    // Random horizons, weights, bounds, references and start errors, each solved cold and
+    // then once more from the shifted plan (a non-zero linearisation point), by the MPC with
+    // the equality-constrained first solve and by Clarabel alone. Clarabel's plan is the
+    // truth; where it stays clear of every bound the first solve must have answered alone,
+    // where a bound is active Clarabel must have run.
+    let mut rng = SplitMix(0x5eed_4d50_c0de);
+    let (mut inactive, mut active) = (0, 0);
+    let mut worst: f64 = 0.0;
+    for case in 0..60 {
+        let n = [3, 10, 20][case % 3];
+        let q = rng.uniform(10.0, 4000.0);
+        let qv = q * rng.uniform(1e-3, 1.0);
+        let mut s = MpcSettings {
+            horizon_steps: n,
+            q: [q, q, q / 4.0],
+            qn: [q, q, q / 4.0],
+            qv: [qv, qv, qv / 4.0],
+            v_min: [-0.8, -0.5, -1.0],
+            v_max: [0.6, 0.5, 1.0],
+            ..MpcSettings::default()
+        };
+        if case % 4 == 1 {
+            s.state_bounds = None;
+        } else if let Some(b) = s.state_bounds.as_mut() {
+            b.eta_e_min = [-0.3, -0.2, -0.5];
+            b.eta_e_max = [0.3, 0.2, 0.5];
+            if case % 4 == 2 {
+                b.slack_grouping = SlackGrouping::PerComponent;
+            }
+        }
+        // Half the cases start near the reference (bounds usually inactive), half far.
+        let scale = if case % 2 == 0 { 0.05 } else { 0.6 };
+        let x0 = rng.vector([scale, scale, 3.0 * scale]);
+        let reference: Vec<RefPoint> = (0..=n)
+            .map(|k| {
+                let t = rng.vector([0.2, 0.05, 0.3]);
+                let pose = Pose2::new(0.1 * k as f64, 0.0, 0.02 * k as f64);
+                RefPoint::new(pose, Twist2::new(t.x, t.y, t.z))
+            })
+            .collect();
+        let mut fast = Mpc::new(s.clone()).unwrap();
+        let mut truth = Mpc::new(MpcSettings {
+            equality_first: false,
+            ..s.clone()
+        })
+        .unwrap();
+        for round in 0..2 {
+            let before = fast.stats().equality_solves;
+            let a = fast.step(&x0, &reference).unwrap();
+            let b = truth.step(&x0, &reference).unwrap();
+            assert!(a.status.is_solved() && b.status.is_solved(), "case {case}");
+            let took_equality = fast.stats().equality_solves > before;
+            assert_eq!(took_equality, a.iterations == 0, "case {case}");
+            let margin = bound_margin(&s, &b.planned.eta_e, &b.planned.v);
+            if margin > 1e-4 {
+                assert!(took_equality, "case {case} round {round}: margin {margin}");
+                inactive += 1;
+            } else if margin < 1e-6 {
+                assert!(!took_equality, "case {case} round {round}: margin {margin}");
+                active += 1;
+            }
+            for (pa, pb) in a.planned.v.iter().zip(&b.planned.v) {
+                worst = worst.max((pa - pb).norm());
+            }
+            for (pa, pb) in a.planned.eta_e.iter().zip(&b.planned.eta_e) {
+                worst = worst.max((pa - pb).norm());
+            }
+            // The second round linearises each MPC along its own first plan: the two
+            // points differ only by the first round's solver error.
+            assert_eq!(a.planned.v.len(), n);
+        }
+    }
+    assert!(
+        inactive >= 20 && active >= 20,
+        "{inactive} inactive, {active} active"
+    );
+    assert!(worst < 1e-6, "largest plan difference {worst}");
 }

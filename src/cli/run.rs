@@ -142,8 +142,9 @@ impl RunArgs {
         writeln!(stdout, "{t}")?;
         writeln!(
             stdout,
-            "MPC: {} solves, {} fallbacks, {:.1} iterations on average. Report: {}",
+            "MPC: {} solves ({} without an active bound), {} fallbacks, {:.1} iterations on average per Clarabel solve. Report: {}",
             summary.metrics.mpc.solves,
+            summary.metrics.mpc.equality_solves,
             summary.metrics.mpc.fallbacks,
             summary.metrics.mpc.mean_iterations,
             out_dir.display()

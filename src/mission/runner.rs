@@ -102,9 +102,12 @@ pub struct StepRecord {
 pub struct MpcRunStats {
     /// Solves run.
     pub solves: u64,
+    /// Of those, solves answered by the equality-constrained solve without Clarabel (no bound
+    /// active).
+    pub equality_solves: u64,
     /// Steps that fell back to the previous plan or a stop.
     pub fallbacks: u64,
-    /// Mean interior-point iterations per solve.
+    /// Mean interior-point iterations per Clarabel solve (0 without any).
     pub mean_iterations: f64,
     /// Largest iteration count.
     pub max_iterations: u32,
@@ -1424,11 +1427,11 @@ pub fn run_mission_recording(
         steps: records,
         mpc: MpcRunStats {
             solves: stats.solves,
+            equality_solves: stats.equality_solves,
             fallbacks: stats.fallbacks,
-            mean_iterations: if stats.solves > 0 {
-                stats.iterations as f64 / stats.solves as f64
-            } else {
-                0.0
+            mean_iterations: match stats.solves - stats.equality_solves {
+                0 => 0.0,
+                clarabel => stats.iterations as f64 / clarabel as f64,
             },
             max_iterations: stats.max_iterations,
         },

@@ -17,6 +17,11 @@
 //! and solves. Clarabel is an interior-point solver and takes no primal-dual starting point,
 //! so "warm start" here means the linearisation trajectory: the shifted previous solution.
 //!
+//! Before calling Clarabel, a step solves the QP without its inequalities by a Riccati
+//! recursion (`riccati.rs`, exact, O(N) with 3x3 blocks). When that plan meets every bound it
+//! is the QP's optimum and is applied without Clarabel ([`MpcSettings::equality_first`];
+//! counted in [`MpcStats::equality_solves`]); otherwise Clarabel solves the full QP.
+//!
 //! A step whose solve does not give a usable solution is not an error: its status says why,
 //! and the command comes from the previous plan (then zero), counted in [`MpcStats`].
 //! Errors ([`MpcError`]) are bad settings, bad input and failures to set up or update the
@@ -24,8 +29,9 @@
 //!
 //! ## Memory allocation
 //! [`Mpc::new`] allocates the QP, the solver and its factorisation. [`Mpc::step`] allocates
-//! only the returned plan (three vectors of length `N + 1`) unless
-//! [`UpdateMode::Rebuild`] is chosen, which rebuilds the solver.
+//! only the returned plan (three vectors of length `N + 1`; when the equality-constrained
+//! plan misses a bound, its two discarded vectors too) unless [`UpdateMode::Rebuild`] is
+//! chosen, which rebuilds the solver.
 //!
 //! ## Example
 //! ```
@@ -43,6 +49,7 @@
 
 pub mod model;
 mod qp;
+mod riccati;
 pub mod settings;
 
 pub use settings::{FallbackMode, MpcSettings, SlackGrouping, SoftStateBounds, UpdateMode};
@@ -52,9 +59,10 @@ use crate::model::Pose2;
 use clarabel::solver::{
     DefaultSettings, DefaultSolver, IPSolver, SolverJSONReadWrite, SolverStatus,
 };
-use model::euler_jacobians;
+use model::{euler_jacobians, EulerJacobians};
 use nalgebra::{Vector2, Vector3};
 use qp::QpData;
+use riccati::Riccati;
 use std::path::PathBuf;
 
 pub use crate::control::reference::RefPoint;
@@ -150,7 +158,8 @@ pub struct MpcOutcome {
     pub status: MpcStatus,
     /// The velocity to apply, `[u, v, omega]` in the body frame (m/s, m/s, rad/s).
     pub command: Vector3<f64>,
-    /// Interior-point iterations of this step (0 when no solve ran).
+    /// Interior-point iterations of this step (0 when Clarabel did not run: no solve, or the
+    /// equality-constrained plan met every bound).
     pub iterations: u32,
     /// The plan the command belongs to, from the current stage on (empty after a stop).
     pub planned: MpcPlan,
@@ -159,8 +168,12 @@ pub struct MpcOutcome {
 /// Counters over the controller's life.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct MpcStats {
-    /// Solves run.
+    /// QP solves run, by either path: Clarabel, or the equality-constrained solve whose
+    /// plan met every bound ([`MpcSettings::equality_first`]).
     pub solves: u64,
+    /// Of those, the solves answered by the equality-constrained solve alone (no Clarabel
+    /// call; no interior-point iterations).
+    pub equality_solves: u64,
     /// Steps that applied a fresh solution (including reduced accuracy ones).
     pub solved: u64,
     /// Of those, reduced-accuracy solutions.
@@ -169,9 +182,9 @@ pub struct MpcStats {
     pub fallbacks: u64,
     /// Of those, the steps that stopped.
     pub stops: u64,
-    /// Interior-point iterations summed over all solves.
+    /// Interior-point iterations summed over all Clarabel solves.
     pub iterations: u64,
-    /// Largest iteration count of one solve.
+    /// Largest iteration count of one Clarabel solve.
     pub max_iterations: u32,
     /// Failed QPs written to `dump_failed_qp_dir`.
     pub dumps: u64,
@@ -230,6 +243,9 @@ pub struct Mpc {
     stored: Option<StoredPlan>,
     lin_eta_e: Vec<Vector3<f64>>,
     lin_v: Vec<Vector3<f64>>,
+    /// The affine model of each stage of the current step.
+    jac: Vec<EulerJacobians>,
+    riccati: Riccati,
     stats: MpcStats,
 }
 
@@ -281,6 +297,8 @@ impl Mpc {
             stored: None,
             lin_eta_e: vec![Vector3::zeros(); n + 1],
             lin_v: vec![Vector3::zeros(); n],
+            jac: Vec::with_capacity(n),
+            riccati: Riccati::new(n),
             stats: MpcStats::default(),
         })
     }
@@ -377,9 +395,11 @@ impl Mpc {
         for i in 0..3 {
             self.qp.b[i] = eta_e[i];
         }
+        self.jac.clear();
         for (k, point) in reference.iter().enumerate().take(n) {
             let v_d = point.twist.as_vector();
             let jac = euler_jacobians(&self.lin_eta_e[k], &self.lin_v[k], &v_d, ts);
+            self.jac.push(jac);
             for (j, &(r, c)) in model::A_PATTERN.iter().enumerate() {
                 self.qp.a.nzval[self.qp.a_slots[k][j]] = jac.a[(r, c)];
             }
@@ -389,6 +409,24 @@ impl Mpc {
             let r0 = layout.dyn_row(k);
             for i in 0..3 {
                 self.qp.b[r0 + i] = -jac.c[i];
+            }
+        }
+        if self.settings.equality_first {
+            let mut eta_plan = vec![Vector3::zeros(); n + 1];
+            let mut v_plan = vec![Vector3::zeros(); n];
+            if self
+                .riccati
+                .solve(&self.settings, &self.jac, eta_e, &mut eta_plan, &mut v_plan)
+                && riccati::meets_bounds(&self.settings, &eta_plan, &v_plan)
+            {
+                self.stats.solves += 1;
+                self.stats.equality_solves += 1;
+                let plan = MpcPlan {
+                    eta_e: eta_plan,
+                    v: v_plan,
+                    poses: Vec::new(),
+                };
+                return Ok(self.apply(plan, MpcStatus::Solved, 0, reference));
             }
         }
         match self.settings.update_mode {
@@ -437,6 +475,18 @@ impl Mpc {
                 .collect(),
             poses: Vec::new(),
         };
+        Ok(self.apply(plan, status, iterations, reference))
+    }
+
+    /// Completes a solved step: the plan's poses, the counters, the stored plan and the
+    /// clamped command.
+    fn apply(
+        &mut self,
+        plan: MpcPlan,
+        status: MpcStatus,
+        iterations: u32,
+        reference: &[RefPoint],
+    ) -> MpcOutcome {
         let poses = plan
             .eta_e
             .iter()
@@ -455,12 +505,12 @@ impl Mpc {
             plan: plan.clone(),
             age: 0,
         });
-        Ok(MpcOutcome {
+        MpcOutcome {
             status,
             command,
             iterations,
             planned: plan,
-        })
+        }
     }
 
     /// Applies the fallback without solving, for a caller whose own budget (time, skipped

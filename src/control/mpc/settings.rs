@@ -165,6 +165,11 @@ pub struct MpcSettings {
     pub fallback: FallbackMode,
     /// How QP data reach the solver each step.
     pub update_mode: UpdateMode,
+    /// Whether each step first solves the QP without its inequalities (a Riccati recursion,
+    /// exact) and applies that plan when it meets every bound, which makes it the QP's
+    /// optimum; Clarabel runs only when a bound is violated. On by default; off, every step
+    /// calls Clarabel (the reference the fast path is tested and benchmarked against).
+    pub equality_first: bool,
     /// Directory where the QP of a failed solve is written as JSON (Clarabel's format);
     /// `None` (the default) writes nothing.
     pub dump_failed_qp_dir: Option<PathBuf>,
@@ -192,6 +197,7 @@ impl Default for MpcSettings {
             accept_almost_solved: true,
             fallback: FallbackMode::PreviousPlanThenStop,
             update_mode: UpdateMode::InPlace,
+            equality_first: true,
             dump_failed_qp_dir: None,
         }
     }
