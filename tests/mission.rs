@@ -304,3 +304,37 @@ fn outdoor_pickup_rescues_the_target_in_wind_waves_and_glare() {
     let settle = out.steps.iter().find(|s| s.name == "settle").unwrap();
     assert_eq!(settle.outcome, Outcome::Failure, "{:?}", out.failure_detail);
 }
+
+#[test]
+fn indoor_pickup_needs_no_clarabel_solve_and_matches_clarabel_alone() {
+    // With the equality-constrained first solve, every MPC step of the indoor pickup is
+    // answered without Clarabel (no bound is active in this mission); the run must be the
+    // run of Clarabel alone up to the solver's tolerance.
+    let fast = spec_from("pickup-indoor", |s| {
+        s.perception.mode = quadboat::mission::vision::PerceptionMode::Model;
+    });
+    let mut clarabel = fast.clone();
+    clarabel.control.mpc.equality_first = false;
+    let a = run_mission(&fast, missions_dir(), Some(1), |_| {}).unwrap();
+    let b = run_mission(&clarabel, missions_dir(), Some(1), |_| {}).unwrap();
+    assert_eq!(a.outcome, Outcome::Success, "{:?}", a.failure_detail);
+    assert_eq!(b.outcome, Outcome::Success, "{:?}", b.failure_detail);
+    assert!(a.mpc.solves > 500, "{:?}", a.mpc);
+    assert_eq!(a.mpc.equality_solves, a.mpc.solves);
+    assert_eq!(a.mpc.max_iterations, 0);
+    assert_eq!(b.mpc.equality_solves, 0);
+    assert_eq!(b.mpc.solves, a.mpc.solves);
+    assert!(b.mpc.mean_iterations >= 1.0, "{:?}", b.mpc);
+    assert_eq!(a.rows.len(), b.rows.len());
+    let worst = a
+        .rows
+        .iter()
+        .zip(&b.rows)
+        .map(|(ra, rb)| {
+            (0..3)
+                .map(|i| (ra.pose[i] - rb.pose[i]).abs())
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-6, "largest pose difference {worst}");
+}

@@ -835,5 +835,5 @@ fn equality_first_equals_clarabel_on_random_problems() {
         inactive >= 20 && active >= 20,
         "{inactive} inactive, {active} active"
     );
-    assert!(worst < 1e-6, "largest plan difference {worst}");
+    assert!(worst < 1e-7, "largest plan difference {worst}");
 }

@@ -101,3 +101,36 @@ pub(crate) fn meets_bounds(
     };
     inputs_ok && states_ok
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bounds_are_closed_and_non_finite_values_fail() {
+        let mut s = MpcSettings {
+            horizon_steps: 1,
+            ..MpcSettings::default()
+        };
+        let at_bound = [
+            Vector3::zeros(),
+            Vector3::from(s.state_bounds.as_ref().unwrap().eta_e_max),
+        ];
+        let v_at_bound = [Vector3::from(s.v_min)];
+        assert!(meets_bounds(&s, &at_bound, &v_at_bound));
+        // eta_e[0] is fixed by the measurement and carries no bound in the QP.
+        let far_start = [Vector3::new(1e3, 0.0, 0.0), Vector3::zeros()];
+        assert!(meets_bounds(&s, &far_start, &[Vector3::zeros()]));
+        let mut over = v_at_bound;
+        over[0].y -= 1e-12;
+        assert!(!meets_bounds(&s, &at_bound, &over));
+        let mut beyond = at_bound;
+        beyond[1].z += 1e-12;
+        assert!(!meets_bounds(&s, &beyond, &v_at_bound));
+        let nan = [Vector3::zeros(), Vector3::new(f64::NAN, 0.0, 0.0)];
+        assert!(!meets_bounds(&s, &nan, &[Vector3::zeros()]));
+        s.state_bounds = None;
+        assert!(meets_bounds(&s, &far_start, &[Vector3::zeros()]));
+        assert!(!meets_bounds(&s, &nan, &[Vector3::zeros()]));
+    }
+}
