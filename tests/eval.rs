@@ -430,3 +430,49 @@ fn keep_runs_writes_each_trials_report_and_the_campaign_report_has_its_tables_an
         assert!(report.contains(&format!("({stem}.png)")), "{report}");
     }
 }
+
+/// Editing the vehicle file a campaign's mission names changes the campaign: resuming into
+/// the old output is refused, as for an edited campaign or mission.
+#[test]
+fn an_edited_vehicle_file_blocks_resume() {
+    let tmp = tempfile::tempdir().unwrap();
+    let vehicle = tmp.path().join("vehicle.yaml");
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/quadboat.yaml"),
+        &vehicle,
+    )
+    .unwrap();
+    let mission = read(&corpus_dir().join("short-approach.yaml"))
+        .replace("seed: 1\n", "seed: 1\nvehicle_file: vehicle.yaml\n");
+    assert!(mission.contains("vehicle_file"));
+    std::fs::write(tmp.path().join("short-approach.yaml"), mission).unwrap();
+    let campaign = tmp.path().join("campaign.yaml");
+    std::fs::copy(short_campaign(), &campaign).unwrap();
+    let dir = tmp.path().join("out");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "eval",
+            campaign.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+        ];
+        args.extend_from_slice(extra);
+        quadboat(&args)
+    };
+    ok(&run(&["--trials", "1"]));
+    // Unchanged, the resume goes on.
+    ok(&run(&["--trials", "2", "--resume"]));
+    // A heavier body: a different vehicle.
+    let text = read(&vehicle);
+    let edited = text.replacen("mass_kg: 25", "mass_kg: 26", 1);
+    assert_ne!(
+        edited, text,
+        "the vehicle file names its mass as `mass_kg: 25`"
+    );
+    std::fs::write(&vehicle, edited).unwrap();
+    let out = run(&["--resume"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("run into a fresh --out"), "{err}");
+}

@@ -628,11 +628,17 @@ impl Campaign {
     }
 
     /// A fingerprint of everything that decides the trials' results (campaign minus its
-    /// trial count, and the base mission): FNV-1a 64 of their canonical JSON, in hex.
+    /// trial count, the base mission, and the vehicle it resolves to, so that an edited
+    /// `vehicle_file` counts as a change): FNV-1a 64 of their canonical JSON, in hex.
     pub fn hash(&self) -> String {
         let mut spec = self.spec.clone();
         spec.trials = 0;
-        let text = serde_json::to_string(&(&spec, &self.base)).unwrap_or_default();
+        // The base mission was checked when the campaign loaded; a vehicle file that has
+        // become unreadable since then hashes as absent, and the trials report it.
+        let vehicle = serde_yaml::from_value::<MissionSpec>(self.base.clone())
+            .ok()
+            .and_then(|m| m.resolve_vehicle(&self.mission_dir).ok());
+        let text = serde_json::to_string(&(&spec, &self.base, &vehicle)).unwrap_or_default();
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
         for b in text.bytes() {
             h ^= u64::from(b);
