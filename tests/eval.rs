@@ -30,7 +30,11 @@ fn ok(out: &Output) {
 
 /// Runs `quadboat eval` on the short campaign into `dir` with extra arguments.
 fn eval(dir: &Path, extra: &[&str]) -> Output {
-    let campaign = short_campaign();
+    eval_campaign(&short_campaign(), dir, extra)
+}
+
+/// Runs `quadboat eval` on `campaign` into `dir` with extra arguments.
+fn eval_campaign(campaign: &Path, dir: &Path, extra: &[&str]) -> Output {
     let mut args = vec![
         "eval",
         campaign.to_str().unwrap(),
@@ -449,17 +453,7 @@ fn an_edited_vehicle_file_blocks_resume() {
     let campaign = tmp.path().join("campaign.yaml");
     std::fs::copy(short_campaign(), &campaign).unwrap();
     let dir = tmp.path().join("out");
-    let run = |extra: &[&str]| {
-        let mut args = vec![
-            "eval",
-            campaign.to_str().unwrap(),
-            "--out",
-            dir.to_str().unwrap(),
-            "--quiet",
-        ];
-        args.extend_from_slice(extra);
-        quadboat(&args)
-    };
+    let run = |extra: &[&str]| eval_campaign(&campaign, &dir, extra);
     ok(&run(&["--trials", "1"]));
     // Unchanged, the resume goes on.
     ok(&run(&["--trials", "2", "--resume"]));
