@@ -8,7 +8,7 @@ use quadboat::dataset::euroc::{EurocWriter, ImageFormat, SensorYaml};
 use quadboat::dataset::replay::{replay, FrameRecord, ReplaySettings, ReplaySummary};
 use quadboat::dataset::{open, Dataset, DatasetError, FrameItem, OpenOptions, SkipReason};
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Output};
 
 fn shipped(name: &str) -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/datasets")).join(name)
@@ -548,21 +548,13 @@ fn nothing_readable_exits_non_zero_with_the_reason() {
         std::fs::remove_file(e.unwrap().path()).unwrap();
     }
     let out_dir = tmp.path().join("out");
-    let out = quadboat(&[
-        "replay",
-        dir.to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let (out, s) = replay_cli(&dir, &out_dir, &[]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("missing_file") && err.contains("no frame"),
         "{err}"
     );
-    let s: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out_dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["skipped"]["by_reason"]["missing_file"], 3);
 
     // A video that will not open: exit 2, the reason in the summary.
@@ -579,22 +571,33 @@ fn nothing_readable_exits_non_zero_with_the_reason() {
         serde_yaml::to_string(&sidecar).unwrap(),
     )
     .unwrap();
-    let out = quadboat(&[
-        "replay",
-        video.to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let (out, s) = replay_cli(&video, &out_dir, &[]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("broken.mp4") && err.contains("cannot open"),
         "{err}"
     );
-    let s: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out_dir.join("summary.json")).unwrap()).unwrap();
     assert!(s["error"].as_str().unwrap().contains("cannot open"));
+}
+
+/// Runs `quadboat replay INPUT --out OUT --quiet EXTRA...`; returns the process output and the
+/// `summary.json` it wrote.
+fn replay_cli(input: &Path, out_dir: &Path, extra: &[&str]) -> (Output, serde_json::Value) {
+    let mut args = vec![
+        "replay",
+        input.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    let out = quadboat(&args);
+    let summary = std::fs::read(out_dir.join("summary.json"))
+        .ok()
+        .and_then(|b| serde_json::from_slice(&b).ok())
+        .unwrap_or(serde_json::Value::Null);
+    (out, summary)
 }
 
 /// CDR bytes of a 2x2 `sensor_msgs/msg/Image` (little endian) with `encoding`.
@@ -772,21 +775,12 @@ fn record_then_replay_end_to_end() {
     assert!(String::from_utf8_lossy(&again.stderr).contains("already holds a dataset"));
 
     let out_dir = tmp.path().join("r");
-    let out = quadboat(&[
-        "replay",
-        ds[0].to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-        "--annotate",
-        "--quiet",
-    ]);
+    let (out, s) = replay_cli(&ds[0], &out_dir, &["--annotate"]);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let s: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out_dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["frames_read"], 10);
     assert_eq!(s["detection_rate"], 1.0);
     let det = std::fs::read_to_string(out_dir.join("detections.csv")).unwrap();
@@ -830,22 +824,16 @@ fn mission_settle_decision_open_loop_matches_a_brute_force_scan() {
     )
     .unwrap();
     let out_dir = tmp.path().join("r");
-    let out = quadboat(&[
-        "replay",
-        shipped("indoor-approach").to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-        "--mission",
-        mission.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let (out, s) = replay_cli(
+        &shipped("indoor-approach"),
+        &out_dir,
+        &["--mission", mission.to_str().unwrap()],
+    );
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let s: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out_dir.join("summary.json")).unwrap()).unwrap();
     let d = &s["mission"][0];
     // Brute force from errors.csv: the first frame at which every estimate since some frame
     // >= 3 s earlier (and up to now) lies within 0.05 m of [0.42, 0] and 6 deg, with no gap.
