@@ -8,9 +8,9 @@
 //! existed.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use quadboat::mission::runner::run_mission;
 use quadboat::mission::spec::MissionSpec;
-use quadboat::mission::vision::PerceptionMode;
+use quadboat::perception::pipeline::PerceptionMode;
+use quadboat::sim::scenario::run_mission;
 use std::path::Path;
 use std::time::Instant;
 

@@ -5,12 +5,21 @@
 //! offline.
 //!
 //! ## Data flow of one tick
-//! `Plant::sense` gives the sensors (pose fix, camera frame, joint encoders, time); perception
-//! turns a camera frame into a body-frame error to the target; the mission's current step
-//! chooses a setpoint; [`control`] turns it into thruster and joint commands
-//! (reference interpolation, then [`control::mpc`], velocity [`control::pid`] and
+//! The run loop ([`mission::runner`]) talks to a [`plant::Plant`] only. `Plant::sense` gives
+//! what the sensors measured since the last tick, each message stamped: the pose fix, the
+//! joint encoders, a camera observation (a frame of pixels, or the tag corners a camera
+//! found), the payload switch and the bump sensors. The failsafes ([`mission::failsafe`])
+//! check each stream's age; [`perception::pipeline`] turns a camera observation into the
+//! tracked tag's body-frame error and the filtered target; the current step
+//! ([`mission::steps`]) chooses a motion and joint targets; the control stack
+//! ([`mission::control_stack`]) turns them into thruster and joint commands (reference
+//! interpolation, then [`control::mpc`], velocity [`control::pid`] and
 //! [`control::allocation`]; leg [`control::kinematics`] and joint PID), and the plant applies
-//! them.
+//! them. The plant's ground truth (`Plant::truth`, a simulator's) is read for the telemetry
+//! and the report only.
+//!
+//! The simulator ([`sim`]) is one plant: [`sim::scenario`] builds it from a mission file and
+//! runs the mission; [`plant::faults`] wraps any plant with sensor faults.
 //!
 //! ## Frames and units
 //! SI units and radians everywhere inside the crate; only YAML fields named `*_deg` hold

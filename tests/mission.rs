@@ -1,8 +1,9 @@
 //! Missions end to end in the simulator: every paper experiment that runs on pose feedback,
 //! the maneuverability pairs, determinism.
 
-use quadboat::mission::runner::{run_mission, FailureReason, Outcome, RunOutput};
+use quadboat::mission::runner::{FailureReason, Outcome, RunOutput};
 use quadboat::mission::spec::MissionSpec;
+use quadboat::sim::scenario::run_mission;
 use std::path::Path;
 
 fn missions_dir() -> &'static Path {
@@ -293,7 +294,7 @@ fn outdoor_pickup_rescues_the_target_in_wind_waves_and_glare() {
     // The same mission judged on the raw errors never settles: the wave swing keeps them
     // crossing the tolerance (checked on the fast model perception, seed 1).
     let raw = spec_from("pickup-outdoor", |s| {
-        s.perception.mode = quadboat::mission::vision::PerceptionMode::Model;
+        s.perception.mode = quadboat::perception::pipeline::PerceptionMode::Model;
         if let Some(st) = s.steps[2].settle.as_mut() {
             st.smoothing_s = 0.0;
             st.exit_ratio = 1.0;
@@ -311,7 +312,7 @@ fn indoor_pickup_needs_no_clarabel_solve_and_matches_clarabel_alone() {
     // answered without Clarabel (no bound is active in this mission); the run must be the
     // run of Clarabel alone up to the solver's tolerance.
     let fast = spec_from("pickup-indoor", |s| {
-        s.perception.mode = quadboat::mission::vision::PerceptionMode::Model;
+        s.perception.mode = quadboat::perception::pipeline::PerceptionMode::Model;
     });
     let mut clarabel = fast.clone();
     clarabel.control.mpc.equality_first = false;

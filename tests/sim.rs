@@ -88,7 +88,8 @@ fn a_drifting_vehicle_takes_the_current_and_sensors_report() {
     assert!((v - Vector2::new(0.5f64.cos(), 0.5f64.sin()) * 0.15).norm() < 1e-6);
     let s = sim.sense();
     let fix = s.pose_fix.unwrap();
-    assert!((fix.position() - sim.state().pose.position()).norm() < 0.01);
+    assert_eq!(fix.time, s.time);
+    assert!((fix.value.position() - sim.state().pose.position()).norm() < 0.01);
     assert_eq!(s.time, SimTime::from_secs_f64(200.0));
     assert!(sim.advance_to(SimTime::from_secs_f64(100.0)).is_err());
 }
@@ -377,7 +378,12 @@ fn joint_pids_drive_the_servos_to_an_ik_posture() {
     let mut pids: Vec<Pid> = (0..4).map(|_| Pid::new(PidConfig::new(gains))).collect();
     let dt = 0.02;
     for k in 1..=400 {
-        let q = sim.sense().joints.legs[0];
+        let q = sim
+            .sense()
+            .joints
+            .expect("the encoders report every reading")
+            .value
+            .legs[0];
         let now = [q.hee_rad, q.hfe_rad, q.kfe_rad, q.aee_rad];
         let want = [goal.hee_rad, goal.hfe_rad, goal.kfe_rad, goal.aee_rad];
         let r: Vec<f64> = (0..4)
@@ -396,4 +402,98 @@ fn joint_pids_drive_the_servos_to_an_ik_posture() {
         "{}",
         (reached - goal_body).norm()
     );
+}
+
+/// Drives the joints to `target` and back to `back` with a proportional rate loop on the
+/// encoders (0.2 s time constant), reading the payload switch on the way.
+fn lower_and_lift(sim: &mut SimPlant, target: &Posture, back: &Posture) -> Vec<bool> {
+    let mut switch = Vec::new();
+    let mut t = 0.0;
+    for goal in [target, back] {
+        for _ in 0..300 {
+            t += 0.02;
+            let s = sim.sense();
+            switch.push(s.payload_held.expect("the switch reports").value);
+            let q = s.joints.expect("the encoders report").value;
+            let rates = std::array::from_fn(|leg| {
+                let (a, b) = (q.legs[leg], goal.legs[leg]);
+                LegJoints::new(
+                    5.0 * (b.hee_rad - a.hee_rad),
+                    5.0 * (b.hfe_rad - a.hfe_rad),
+                    5.0 * (b.kfe_rad - a.kfe_rad),
+                    5.0 * (b.aee_rad - a.aee_rad),
+                )
+            });
+            sim.actuate(&Commands {
+                joint_rates: rates,
+                ..Commands::stop()
+            });
+            sim.advance_to(SimTime::from_secs_f64(t)).unwrap();
+        }
+    }
+    switch
+}
+
+#[test]
+fn a_lowered_body_takes_hold_of_a_target_under_it_and_lets_go_on_command() {
+    use quadboat::control::posture::{solve_posture, FigureConstraints};
+    let vehicle = VehicleParams::default();
+    let start = Posture::fully_actuated();
+    let lowered = solve_posture(
+        &vehicle,
+        &FigureConstraints {
+            max_body_top_m: Some(0.30),
+            ..FigureConstraints::default()
+        },
+        &start,
+    )
+    .unwrap()
+    .0;
+    let target_at = |x: f64| {
+        let mut p = SimParams::default();
+        p.world.boundary = Boundary::OpenWater;
+        p.world.targets = vec![TargetParams {
+            name: "buoy".into(),
+            position_m: [x, 0.0],
+            yaw_rad: 0.0,
+            mass_kg: 2.0,
+            diameter_m: 0.14,
+            tags: vec![],
+            leeway_fraction: 0.0,
+        }];
+        SimPlant::new(vehicle.clone(), p, Pose2::default(), start, 5).unwrap()
+    };
+    // Under the body centre (0.05 m off, inside the 0.10 m capture radius): held once the
+    // legs start lifting, and the switch stays closed.
+    let mut sim = target_at(0.05);
+    let switch = lower_and_lift(&mut sim, &lowered, &start);
+    let first = switch.iter().position(|&b| b).expect("the switch closes");
+    assert!((300..320).contains(&first), "closed at reading {first}");
+    assert!(switch[first..].iter().all(|&b| b));
+    assert_eq!(sim.carried_target(), Some(0));
+    // Let go on command: the switch opens.
+    sim.actuate(&Commands {
+        release_payload: true,
+        ..Commands::stop()
+    });
+    assert_eq!(sim.carried_target(), None);
+    assert!(!sim.sense().payload_held.unwrap().value);
+    // 0.3 m off: the body comes down beside it, and nothing is held.
+    let mut sim = target_at(0.3);
+    assert!(lower_and_lift(&mut sim, &lowered, &start)
+        .iter()
+        .all(|&b| !b));
+    // Lowering too little (body top 0.40 m) catches nothing either, even right over it.
+    let half = solve_posture(
+        &vehicle,
+        &FigureConstraints {
+            max_body_top_m: Some(0.40),
+            ..FigureConstraints::default()
+        },
+        &start,
+    )
+    .unwrap()
+    .0;
+    let mut sim = target_at(0.0);
+    assert!(lower_and_lift(&mut sim, &half, &start).iter().all(|&b| !b));
 }

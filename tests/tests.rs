@@ -3,6 +3,7 @@
 mod allocation;
 mod cli;
 mod eval;
+mod failsafe;
 mod kinematics;
 mod mission;
 mod missions_corpus;

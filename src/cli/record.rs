@@ -5,11 +5,9 @@ use anyhow::Context;
 use clap::Args;
 use quadboat::dataset::euroc::{EurocWriter, ImageFormat, SensorYaml};
 use quadboat::dataset::{DatasetSpec, FrameTruth, TagGroundTruth, TagSpec};
-use quadboat::mission::runner::run_mission_recording;
 use quadboat::mission::spec::MissionSpec;
-use quadboat::mission::vision::PerceptionMode;
-use quadboat::perception::camera::CameraModel;
-use quadboat::perception::error::CameraMount;
+use quadboat::perception::pipeline::PerceptionMode;
+use quadboat::sim::scenario::run_mission_recording;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -54,15 +52,8 @@ impl RecordArgs {
         spec.perception.roi_tracking = false;
         spec.perception.search_every_frames = 1;
         let cam = &spec.camera;
-        let camera = CameraModel::pinhole(
-            cam.width_px,
-            cam.height_px,
-            cam.focal_px,
-            cam.focal_px,
-            f64::from(cam.width_px) / 2.0 - 0.5,
-            f64::from(cam.height_px) / 2.0 - 0.5,
-        );
-        let mount = CameraMount::looking_down(cam.forward_m, cam.height_m);
+        let camera = quadboat::sim::camera::camera_model(cam);
+        let mount = cam.mount();
         let rate_hz = cam.rate_hz / self.every as f64;
         let targets = &spec.world.targets;
         let tags: Vec<_> = targets.iter().flat_map(|t| t.tags.iter()).collect();

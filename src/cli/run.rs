@@ -3,8 +3,9 @@
 use anyhow::Context;
 use clap::Args;
 use quadboat::mission::report::write_report;
-use quadboat::mission::runner::{run_mission, Outcome};
+use quadboat::mission::runner::Outcome;
 use quadboat::mission::spec::MissionSpec;
+use quadboat::sim::scenario::run_mission;
 use quadboat::telemetry::table::{Align, Table};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};

@@ -3,11 +3,13 @@
 //!
 //! Frames are taken in batches; each batch is decoded and detected in parallel (one detector
 //! per worker thread, each single-threaded, so the detections do not depend on the thread
-//! count), then walked in frame order for what depends on the past: the choice between the two
-//! pose candidates (the previous pose breaks the tie), the estimator and the statistics.
+//! count), then walked in frame order through the closed loop's own stage from detections on
+//! ([`TagTracker`]: the choice between the two pose candidates, where the previous pose breaks
+//! the tie, the camera-to-body error and the estimator), and the statistics.
 //!
-//! The estimator filters the body-frame error `[x_e, y_e, psi_e]` directly (a recording has no
-//! vehicle pose to place it in the world), so its rates are body-frame error rates.
+//! The estimator filters the body-frame error `[x_e, y_e, psi_e]` directly
+//! ([`FilterFrame::Body`]: a recording has no vehicle pose to place it in the world), so its
+//! rates are body-frame error rates.
 //!
 //! Ground-truth scores, for the tracked tag in frames whose truth lists it:
 //! - corner error: the distance of each detected corner to its true position, px;
@@ -21,12 +23,10 @@ use crate::perception::apriltag::{
     AprilTagError, Detector, DetectorBuilder, DetectorSettings, TagDetection,
 };
 use crate::perception::error::{target_error, TargetError};
-use crate::perception::estimator::{
-    EstimatorError, EstimatorSettings, TargetEstimate, TargetEstimator,
-};
-use crate::perception::pose::{choose_pose, estimate_tag_pose, AmbiguitySettings, TagPose};
+use crate::perception::estimator::{EstimatorError, EstimatorSettings, TargetEstimate};
+use crate::perception::pipeline::{FilterFrame, PipelineError, TagTracker};
+use crate::perception::pose::{estimate_tag_pose, AmbiguitySettings, TagPose};
 use crate::telemetry::stats::{quantile, ErrorStats};
-use nalgebra::Isometry3;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -306,8 +306,7 @@ fn detect_one(
 
 /// The sequential state: pose tie-breaking, the estimator and the statistics.
 struct Walker {
-    estimator: TargetEstimator,
-    previous: BTreeMap<u32, Isometry3<f64>>,
+    tracker: TagTracker,
     corner_px: Vec<f64>,
     translation_m: Vec<f64>,
     rotation_rad: Vec<f64>,
@@ -323,46 +322,17 @@ struct Walker {
 }
 
 impl Walker {
-    fn walk(
-        &mut self,
-        d: Detected,
-        dataset: &Dataset,
-        settings: &ReplaySettings,
-    ) -> (FrameRecord, Frame) {
+    fn walk(&mut self, d: Detected, dataset: &Dataset) -> (FrameRecord, Frame) {
         let target = dataset.spec.target();
-        let mount = &dataset.mount;
-        let mut records = Vec::with_capacity(d.detections.len());
-        let mut error = None;
-        let mut target_detected = false;
-        for (det, candidates) in d.detections {
-            let pose = candidates.map(|c| {
-                let choice = choose_pose(
-                    &c,
-                    self.previous.get(&det.id),
-                    &mount.T_body_cam,
-                    &settings.ambiguity,
-                );
-                self.previous.insert(det.id, choice.pose.T_cam_tag);
-                choice.pose
-            });
-            if Some(det.id) == target && !target_detected {
-                target_detected = true;
-                error = pose
-                    .as_ref()
-                    .and_then(|p| target_error(mount, &p.T_cam_tag).ok());
-            }
-            records.push(DetectionRecord {
-                detection: det,
-                pose,
-            });
-        }
         let time = Duration::from_nanos(d.frame.timestamp_ns);
-        if let Some(e) = &error {
-            // A measurement older than the filter cannot happen (time order is enforced);
-            // a non-finite one is dropped by the filter.
-            let _ = self.estimator.update(time, e);
-        }
-        let estimate = self.estimator.estimate(time).filter(|e| !e.lost);
+        let m = self.tracker.measure(time, d.detections, None);
+        let records: Vec<DetectionRecord> = m
+            .detections
+            .into_iter()
+            .map(|(detection, pose)| DetectionRecord { detection, pose })
+            .collect();
+        let (target_detected, error) = (m.target_detected, m.error);
+        let estimate = self.tracker.estimate(time).filter(|e| !e.lost);
         self.detections += records.len();
         self.frames_target_detected += usize::from(target_detected);
         self.frames_with_error += usize::from(error.is_some());
@@ -448,8 +418,17 @@ pub fn replay(
     let start = Instant::now();
     let workers = Workers::new(&dataset, settings)?;
     let mut walker = Walker {
-        estimator: TargetEstimator::new(settings.estimator.clone())?,
-        previous: BTreeMap::new(),
+        tracker: TagTracker::new(
+            dataset.mount,
+            dataset.spec.target(),
+            settings.ambiguity.clone(),
+            &settings.estimator,
+            FilterFrame::Body,
+        )
+        .map_err(|e| match e {
+            PipelineError::Estimator(e) => ReplayError::from(e),
+            PipelineError::Detector(e) => ReplayError::from(e),
+        })?,
         corner_px: Vec::new(),
         translation_m: Vec::new(),
         rotation_rad: Vec::new(),
@@ -512,7 +491,7 @@ pub fn replay(
             match item {
                 Ok(d) => {
                     frames_read += 1;
-                    let (record, frame) = walker.walk(d, &dataset, settings);
+                    let (record, frame) = walker.walk(d, &dataset);
                     sink(&record, &frame).map_err(ReplayError::Sink)?;
                 }
                 Err(s) => add_skip(s, &mut skipped),

@@ -10,8 +10,10 @@
 use crate::config::{check_positive, check_range, ConfigError, RangeError, Validate};
 use crate::control::mpc::MpcSettings;
 use crate::control::reference::{Circle, FigureEight, HeadingMode, Polyline, Trajectory};
-use crate::mission::vision::{CameraSpec, PerceptionSpec};
+use crate::mission::failsafe::FailsafeSpec;
 use crate::model::{Posture, VehicleParams};
+use crate::perception::pipeline::{CameraSpec, PerceptionSpec};
+use crate::plant::faults::FaultSpec;
 use crate::sim::environment::EnvironmentParams;
 use crate::sim::sensors::PoseFixParams;
 use crate::sim::world::{Boundary, Obstacle, TargetParams, WorldParams, Zone};
@@ -58,6 +60,114 @@ pub struct MissionSpec {
     /// Abort conditions.
     #[serde(default)]
     pub limits: LimitsSpec,
+    /// Timeouts of the sensor streams and how long to wait for them in the safe state.
+    #[serde(default)]
+    pub failsafe: FailsafeSpec,
+    /// Sensor faults to inject (for testing the failsafes and sweeping them).
+    #[serde(default)]
+    pub faults: Vec<FaultSpec>,
+    /// The steps' tuning numbers.
+    #[serde(default)]
+    pub tuning: TuningSpec,
+}
+
+/// The numbers that tune how steps move and decide, with the values they were tuned to.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TuningSpec {
+    /// Speed of a track step's lead-in to the path's start, m/s.
+    pub lead_in_speed_mps: f64,
+    /// Turn rate of straight moves (approach, lead-in, transport), rad/s.
+    pub turn_rate_radps: f64,
+    /// Time allowed for a lead-in beyond its planned duration before tracking starts anyway,
+    /// s.
+    pub lead_in_margin_s: f64,
+    /// Tracking starts once the lead-in is this close to the path's start, m.
+    pub lead_in_tolerance_m: f64,
+    /// ... and this close in heading, radians (YAML: `lead_in_tolerance_deg`).
+    #[serde(rename = "lead_in_tolerance_deg", with = "crate::config::deg")]
+    pub lead_in_tolerance_rad: f64,
+    /// A leg circle starts once every joint of the leg is this close to its start, radians
+    /// (YAML: `leg_start_tolerance_deg`).
+    #[serde(rename = "leg_start_tolerance_deg", with = "crate::config::deg")]
+    pub leg_start_tolerance_rad: f64,
+    /// Turn rate of a pickup's final advance, rad/s.
+    pub pickup_turn_rate_radps: f64,
+    /// The body lowers once it is this close to the (drifting) target, m.
+    pub pickup_advance_tolerance_m: f64,
+    /// Lowering and lifting end when every joint is this close to its target, radians
+    /// (YAML: `pickup_joint_tolerance_deg`).
+    #[serde(rename = "pickup_joint_tolerance_deg", with = "crate::config::deg")]
+    pub pickup_joint_tolerance_rad: f64,
+    /// After the lowering, how long the payload switch has to close before the capture counts
+    /// as missed, s.
+    pub capture_confirm_s: f64,
+    /// The target is released once the vehicle is this close to the shore zone's centre, m.
+    pub transport_tolerance_m: f64,
+}
+
+impl Default for TuningSpec {
+    fn default() -> Self {
+        Self {
+            lead_in_speed_mps: 0.15,
+            turn_rate_radps: 0.3,
+            lead_in_margin_s: 3.0,
+            lead_in_tolerance_m: 0.03,
+            lead_in_tolerance_rad: 0.05,
+            leg_start_tolerance_rad: 0.2f64.to_radians(),
+            pickup_turn_rate_radps: 0.2,
+            pickup_advance_tolerance_m: 0.02,
+            pickup_joint_tolerance_rad: 1f64.to_radians(),
+            capture_confirm_s: 0.5,
+            transport_tolerance_m: 0.1,
+        }
+    }
+}
+
+impl Validate for TuningSpec {
+    fn validate(&self) -> Result<(), RangeError> {
+        check_range("lead_in_speed_mps", self.lead_in_speed_mps, 0.001, 2.0)?;
+        check_range("turn_rate_radps", self.turn_rate_radps, 0.001, 5.0)?;
+        check_range("lead_in_margin_s", self.lead_in_margin_s, 0.0, 3600.0)?;
+        check_range("lead_in_tolerance_m", self.lead_in_tolerance_m, 0.001, 10.0)?;
+        check_range(
+            "lead_in_tolerance_deg",
+            self.lead_in_tolerance_rad.to_degrees(),
+            0.01,
+            180.0,
+        )?;
+        check_range(
+            "leg_start_tolerance_deg",
+            self.leg_start_tolerance_rad.to_degrees(),
+            0.001,
+            30.0,
+        )?;
+        check_range(
+            "pickup_turn_rate_radps",
+            self.pickup_turn_rate_radps,
+            0.001,
+            5.0,
+        )?;
+        check_range(
+            "pickup_advance_tolerance_m",
+            self.pickup_advance_tolerance_m,
+            0.001,
+            1.0,
+        )?;
+        check_range(
+            "pickup_joint_tolerance_deg",
+            self.pickup_joint_tolerance_rad.to_degrees(),
+            0.01,
+            30.0,
+        )?;
+        check_range("capture_confirm_s", self.capture_confirm_s, 0.02, 60.0)?;
+        check_range(
+            "transport_tolerance_m",
+            self.transport_tolerance_m,
+            0.001,
+            10.0,
+        )
+    }
 }
 
 /// The world section.
@@ -808,6 +918,12 @@ impl Validate for MissionSpec {
             1.0,
             86_400.0,
         )?;
+        self.failsafe.validate().map_err(|e| e.within("failsafe"))?;
+        self.tuning.validate().map_err(|e| e.within("tuning"))?;
+        for (i, f) in self.faults.iter().enumerate() {
+            f.validate()
+                .map_err(|e| e.within(&format!("faults[{i}]")))?;
+        }
         if self.steps.is_empty() {
             return Err(RangeError::new("steps", "[]", "at least one step"));
         }

@@ -4,10 +4,12 @@
 //! [`apriltag`] detects the tags (the crate's only FFI and only `unsafe`); [`camera`] models
 //! the lens; [`pose`] turns a detection into the tag pose in the camera frame and [`error`]
 //! that pose into the body-frame tracking error, which [`estimator`] filters into errors and
-//! rates; [`render`] is the synthetic camera that tests and simulates all of them.
+//! rates; [`pipeline`] chains them for the closed loop and for replay; [`render`] is the
+//! synthetic camera that tests and simulates all of them.
 pub mod apriltag;
 pub mod camera;
 pub mod error;
 pub mod estimator;
+pub mod pipeline;
 pub mod pose;
 pub mod render;

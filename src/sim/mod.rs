@@ -4,6 +4,10 @@
 //!   current, integrated by fixed-step RK4.
 //! - [`environment`]: seeded current, wind (mean plus Gauss-Markov gusts) and waves (JONSWAP
 //!   components), as body-frame wrenches and as the wave motion that shakes the camera.
+//! - [`plant`]: the vehicle in its world behind the [`crate::plant::Plant`] boundary, with
+//!   its sensors ([`sensors`], [`camera`]) and actuators ([`actuators`]).
+//! - [`scenario`]: a mission run in the simulator: the plant built from the mission file's
+//!   world, localisation and camera sections.
 //!
 //! ## Limits of the model
 //! - Planar rigid body: roll, pitch and heave are not dynamic states; the wave motion moves
@@ -16,9 +20,11 @@
 //!   displaced mass plus added mass (long-wave approximation), with no yaw moment.
 
 pub mod actuators;
+pub mod camera;
 pub mod dynamics;
 pub mod environment;
 pub mod geometry;
 pub mod plant;
+pub mod scenario;
 pub mod sensors;
 pub mod world;

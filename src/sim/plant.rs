@@ -5,24 +5,37 @@
 //! then the thrusters' lag and limits), moves the joints, rebuilds the thruster layout and the
 //! collision footprint from the leg kinematics when the posture changed, integrates the rigid
 //! body with RK4 under thrust, wind, waves and current, drifts the free targets, carries the
-//! picked-up one, and records every new collision. A run is a pure function of the vehicle,
+//! picked-up one, and records every new collision.
+//!
+//! Its sensors are what the real boat carries: the pose fix at its rate, the joint encoders,
+//! the camera (frames or tag corners, [`crate::sim::camera`]) at its rate while the engine
+//! streams it, the payload switch that closes while a target is held (the capture itself is
+//! decided here, physically: [`CaptureParams`]) and bump sensors for hard contacts. The
+//! truth (true state, targets, every contact) is offered apart, for scoring. A run is a pure function of the vehicle,
 //! the world, the environment, the commands and the seed.
 
 use crate::config::{check_range, RangeError, Validate};
 use crate::control::allocation::{pwm::thrust_from_duty, ThrusterLayout};
 use crate::control::kinematics::{hull_pose_body, posture_figures, LegId};
 use crate::model::{Period, Pose2, Posture, SimTime, Twist2, VehicleParams};
-use crate::plant::{Commands, Plant, PlantError, Sensors, ThrusterCommand};
+use crate::perception::pipeline::{CameraSpec, PerceptionSpec};
+use crate::perception::render::TagInstance;
+use crate::plant::{
+    BodyPart, Commands, ContactTruth, ContactWith, Plant, PlantError, Sensors, Stamped,
+    TargetTruth, ThrusterCommand, Truth,
+};
 use crate::sim::actuators::{JointServos, ThrusterBank};
+use crate::sim::camera::{RecordedFrame, SimCamera, T_target_tag};
 use crate::sim::dynamics::{Dynamics, RigidBodyState};
 use crate::sim::environment::{
     CurrentParams, Environment, EnvironmentParams, WaveMotion, WaveParams, WindParams,
 };
 use crate::sim::geometry::Obb;
 use crate::sim::sensors::{body_pose_3d, PoseFixParams, PoseSensor};
-use crate::sim::world::{Collision, VehicleFootprint, World, WorldParams};
-use nalgebra::{Isometry3, Matrix3x4, Vector2, Vector3, Vector4};
+use crate::sim::world::{Collision, Contact, VehicleFootprint, VehiclePart, World, WorldParams};
+use nalgebra::{Isometry3, Matrix3x4, Translation3, UnitQuaternion, Vector2, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
+use std::str::FromStr;
 
 /// Everything that configures a simulation besides the vehicle.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -36,6 +49,12 @@ pub struct SimParams {
     pub environment: EnvironmentParams,
     /// Pool or open water, shore, obstacles, targets.
     pub world: WorldParams,
+    /// The camera: optics, rate, mount and image effects.
+    pub camera: CameraSpec,
+    /// What the camera delivers (`mode`) and the corner model's noise and detection rate.
+    pub perception: PerceptionSpec,
+    /// When a lowered body takes hold of a target.
+    pub capture: CaptureParams,
 }
 
 impl Default for SimParams {
@@ -45,7 +64,39 @@ impl Default for SimParams {
             pose_fix: PoseFixParams::default(),
             environment: EnvironmentParams::default(),
             world: WorldParams::default(),
+            camera: CameraSpec::default(),
+            perception: PerceptionSpec::default(),
+            capture: CaptureParams::default(),
         }
+    }
+}
+
+/// How a target comes to be held: the body is lowered over it until its top is at most
+/// `max_body_top_m` above the water; when the legs start lifting again, a target whose centre
+/// is within `radius_m` of the body centre is caught between the hulls and lifted with the
+/// body, and the payload switch under the body closes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CaptureParams {
+    /// Largest distance of the target's centre from the body centre that is caught, m.
+    pub radius_m: f64,
+    /// The body top must come down to this height above the water, m.
+    pub max_body_top_m: f64,
+}
+
+impl Default for CaptureParams {
+    fn default() -> Self {
+        Self {
+            radius_m: 0.10,
+            max_body_top_m: 0.32,
+        }
+    }
+}
+
+impl Validate for CaptureParams {
+    fn validate(&self) -> Result<(), RangeError> {
+        check_range("radius_m", self.radius_m, 0.0, 2.0)?;
+        check_range("max_body_top_m", self.max_body_top_m, 0.0, 2.0)
     }
 }
 
@@ -91,7 +142,12 @@ impl Validate for SimParams {
         self.environment
             .validate()
             .map_err(|e| e.within("environment"))?;
-        self.world.validate().map_err(|e| e.within("world"))
+        self.world.validate().map_err(|e| e.within("world"))?;
+        self.camera.validate().map_err(|e| e.within("camera"))?;
+        self.perception
+            .validate()
+            .map_err(|e| e.within("perception"))?;
+        self.capture.validate().map_err(|e| e.within("capture"))
     }
 }
 
@@ -153,6 +209,24 @@ pub struct SimPlant {
     collisions: Vec<CollisionEvent>,
     carried: Option<usize>,
     wave_wrench: Vector3<f64>,
+    camera: SimCamera,
+    camera_period: Period,
+    next_frame: SimTime,
+    fix_period: Period,
+    next_fix: SimTime,
+    capture: CaptureState,
+    /// Collisions already reported by the bump sensors.
+    bumps_reported: usize,
+}
+
+/// The capture mechanism's state (see [`CaptureParams`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct CaptureState {
+    params: CaptureParams,
+    /// The body top at the last layout rebuild, m.
+    body_top_m: f64,
+    /// The body came down low enough and has not risen since.
+    lowered: bool,
 }
 
 /// The first-order wave force is refreshed at this period and held in between (evaluated at
@@ -175,6 +249,13 @@ fn posture_moved(a: &Posture, b: &Posture) -> bool {
             || (p.aee_rad - q.aee_rad).abs() > LAYOUT_REBUILD_RAD
     })
 }
+
+/// How far a lowered body must rise again before the hulls have closed around a target, m:
+/// more than the joint loops' overshoot at the bottom of a lowering.
+const CAPTURE_RISE_M: f64 = 0.003;
+
+/// Mixed into the run seed for the camera's noise streams.
+const CAMERA_SEED: u64 = 0xC0FFEE;
 
 /// Derives independent stream seeds from one run seed (SplitMix64 finaliser), so that adding
 /// a random source never shifts another's stream.
@@ -203,7 +284,23 @@ impl SimPlant {
             .ok_or_else(|| RangeError::new("physics_rate_hz", sim.physics_rate_hz, "> 0"))?;
         let joints = JointServos::new(&vehicle.joint_limits, &vehicle.actuators, &posture);
         let posture = *joints.posture();
+        let camera_period = Period::from_hz(sim.camera.rate_hz)
+            .ok_or_else(|| RangeError::new("camera.rate_hz", sim.camera.rate_hz, "> 0"))?;
+        let fix_period = Period::from_hz(sim.pose_fix.rate_hz)
+            .ok_or_else(|| RangeError::new("pose_fix.rate_hz", sim.pose_fix.rate_hz, "> 0"))?;
+        let footprint = footprint(&vehicle, &posture);
         Ok(Self {
+            camera: SimCamera::new(&sim.camera, &sim.perception, seed ^ CAMERA_SEED),
+            camera_period,
+            next_frame: SimTime::ZERO,
+            fix_period,
+            next_fix: SimTime::ZERO,
+            capture: CaptureState {
+                params: sim.capture,
+                body_top_m: footprint.body_top_m,
+                lowered: false,
+            },
+            bumps_reported: 0,
             dynamics: Dynamics::new(vehicle.hydro.clone(), vehicle.mass_kg),
             environment: Environment::new(sim.environment, stream_seed(seed, 1)),
             world: World::new(sim.world),
@@ -219,7 +316,7 @@ impl SimPlant {
             commands: Commands::stop(),
             layout_posture: posture,
             mapping: ThrusterLayout::from_kinematics(&vehicle, &posture).mapping_matrix(),
-            footprint: footprint(&vehicle, &posture),
+            footprint,
             active_contacts: Vec::new(),
             collisions: Vec::new(),
             carried: None,
@@ -317,6 +414,93 @@ impl SimPlant {
         Some(i)
     }
 
+    /// The camera.
+    pub fn camera(&self) -> &SimCamera {
+        &self.camera
+    }
+
+    /// Keeps the last whole camera frame drawn, for [`SimPlant::take_recorded_frame`].
+    pub fn record_frames(&mut self) {
+        self.camera.record_frames();
+    }
+
+    /// The last whole camera frame drawn since recording started, with its truth.
+    pub fn take_recorded_frame(&mut self) -> Option<RecordedFrame> {
+        self.camera.take_recorded()
+    }
+
+    /// `T_world_body` now, from the simulator's truth: the body raised by its posture and
+    /// shaken by the waves.
+    #[allow(non_snake_case)]
+    pub fn true_T_world_body(&self) -> Isometry3<f64> {
+        let fig = posture_figures(&self.vehicle, self.joints.posture());
+        let base_height = fig.body_top_m - self.vehicle.body.top_above_base_m;
+        let mut T_world_body = self.body_pose_3d();
+        T_world_body.translation.vector.z += base_height;
+        T_world_body
+    }
+
+    /// Every tag of every target as the camera sees it now (`T_cam_tag`); tags of an unknown
+    /// family are left out (the mission check rejects them).
+    #[allow(non_snake_case)]
+    fn camera_scene(&self, T_world_body: &Isometry3<f64>) -> Vec<TagInstance> {
+        let T_cam_world = (T_world_body * self.camera.spec().mount().T_body_cam).inverse();
+        let t = self.time.as_secs_f64();
+        let mut tags = Vec::new();
+        for (params, state) in self.world.params().targets.iter().zip(self.world.targets()) {
+            let p = state.pose;
+            let z = self
+                .environment
+                .wave_elevation(t, &Vector2::new(p.x_m, p.y_m));
+            let T_world_target = Isometry3::from_parts(
+                Translation3::new(p.x_m, p.y_m, z),
+                UnitQuaternion::from_euler_angles(0.0, 0.0, p.yaw_rad),
+            );
+            for tag in &params.tags {
+                let Ok(family) = crate::perception::apriltag::TagFamily::from_str(&tag.family)
+                else {
+                    continue;
+                };
+                tags.push(TagInstance {
+                    family,
+                    id: tag.id,
+                    size_m: tag.size_m,
+                    T_cam_tag: T_cam_world * T_world_target * T_target_tag(tag),
+                    occluder: None,
+                });
+            }
+        }
+        tags
+    }
+
+    /// The capture mechanism after a posture change (see [`CaptureParams`]): a body that
+    /// came down low enough and starts rising takes hold of a target under it.
+    fn capture_after_posture_change(&mut self, body_top_m: f64) {
+        let c = &mut self.capture;
+        let rising = body_top_m > c.body_top_m + CAPTURE_RISE_M;
+        if body_top_m <= c.params.max_body_top_m {
+            c.lowered = true;
+        }
+        if rising || body_top_m < c.body_top_m {
+            c.body_top_m = body_top_m;
+        }
+        if !(rising && c.lowered) {
+            return;
+        }
+        c.lowered = false;
+        if self.carried.is_some() {
+            return;
+        }
+        let centre = self.state.pose.position();
+        let radius = c.params.radius_m;
+        let caught = self.world.targets().iter().position(|t| {
+            !t.carried && !t.delivered && (t.pose.position() - centre).norm() <= radius
+        });
+        if let Some(i) = caught {
+            self.attach_target(i);
+        }
+    }
+
     /// What the joint encoders read now (no pose fix is drawn).
     pub fn encoder_posture(&self) -> Posture {
         self.joints.encoders()
@@ -344,6 +528,7 @@ impl SimPlant {
             self.mapping = ThrusterLayout::from_kinematics(&self.vehicle, &self.layout_posture)
                 .mapping_matrix();
             self.footprint = footprint(&self.vehicle, &self.layout_posture);
+            self.capture_after_posture_change(self.footprint.body_top_m);
         }
         let tau_thrusters = self.mapping * Vector4::from(self.thrusters.thrust_n());
         if self.time.0 % WAVE_FORCE_PERIOD.0 < self.period.0 {
@@ -410,15 +595,48 @@ impl Plant for SimPlant {
     }
 
     fn sense(&mut self) -> Sensors {
+        let time = self.time;
+        let pose_fix = if time >= self.next_fix {
+            self.next_fix = self.next_fix.after(self.fix_period);
+            self.pose_sensor
+                .measure(&self.state.pose)
+                .map(|p| Stamped::new(time, p))
+        } else {
+            None
+        };
+        let camera = if time >= self.next_frame {
+            self.next_frame = self.next_frame.after(self.camera_period);
+            if self.camera.streaming() {
+                let body = self.true_T_world_body();
+                let scene = self.camera_scene(&body);
+                self.camera.capture(time, scene, body)
+            } else {
+                None
+            }
+        } else {
+            None
+        };
+        let bumps = self.collisions[self.bumps_reported..]
+            .iter()
+            .filter(|c| !matches!(c.collision.contact, Contact::Target(_)))
+            .map(|c| Stamped::new(c.time, body_part(c.collision.part)))
+            .collect();
+        self.bumps_reported = self.collisions.len();
         Sensors {
-            time: self.time,
-            pose_fix: self.pose_sensor.measure(&self.state.pose),
-            joints: self.joints.encoders(),
+            time,
+            pose_fix,
+            joints: Some(Stamped::new(time, self.joints.encoders())),
+            camera,
+            payload_held: Some(Stamped::new(time, self.carried.is_some())),
+            bumps,
         }
     }
 
     fn actuate(&mut self, commands: &Commands) {
         self.commands = *commands;
+        if commands.release_payload {
+            self.release_target();
+        }
     }
 
     fn advance_to(&mut self, t: SimTime) -> Result<(), PlantError> {
@@ -432,5 +650,55 @@ impl Plant for SimPlant {
             self.step_physics()?;
         }
         Ok(())
+    }
+
+    fn stream_camera(&mut self, on: bool) {
+        // A renderer that cannot be built (its settings were validated at construction)
+        // leaves the camera dark: the engine sees no frames and its camera failsafe acts.
+        let _ = self.camera.set_streaming(on);
+    }
+
+    fn truth(&self) -> Option<Truth> {
+        Some(Truth {
+            pose: self.state.pose,
+            twist: self.state.twist,
+            posture: *self.joints.posture(),
+            thrust_n: self.thrusters.thrust_n(),
+            targets: self
+                .world
+                .targets()
+                .iter()
+                .map(|t| TargetTruth {
+                    pose: t.pose,
+                    carried: t.carried,
+                    delivered: t.delivered,
+                })
+                .collect(),
+            contacts: self.collisions.len(),
+        })
+    }
+
+    fn contacts_since(&self, seen: usize) -> Vec<ContactTruth> {
+        self.collisions
+            .get(seen..)
+            .unwrap_or_default()
+            .iter()
+            .map(|c| ContactTruth {
+                time: c.time,
+                part: body_part(c.collision.part),
+                with: match c.collision.contact {
+                    Contact::PoolWall => ContactWith::Wall,
+                    Contact::Obstacle(i) => ContactWith::Obstacle(i),
+                    Contact::Target(i) => ContactWith::Target(i),
+                },
+            })
+            .collect()
+    }
+}
+
+fn body_part(part: VehiclePart) -> BodyPart {
+    match part {
+        VehiclePart::Body => BodyPart::Body,
+        VehiclePart::Hull(j) => BodyPart::Hull(j),
     }
 }

@@ -59,6 +59,11 @@ pub struct Zone {
 }
 
 impl Zone {
+    /// Whether `p` (inertial, m) lies inside the zone.
+    pub fn contains(&self, p: &Vector2<f64>) -> bool {
+        self.obb().contains(p)
+    }
+
     /// The zone as a box.
     pub fn obb(&self) -> Obb {
         Obb::new(
@@ -67,6 +72,61 @@ impl Zone {
             self.size_m[1],
             self.yaw_rad,
         )
+    }
+}
+
+impl Obstacle {
+    /// The obstacle's boxes in plan view (inertial frame): a passage's two walls, a
+    /// crossbar's bar, a low obstacle's block.
+    pub fn plan_boxes(&self) -> Vec<Obb> {
+        match self {
+            Self::NarrowPassage {
+                centre_m,
+                yaw_rad,
+                width_m,
+                length_m,
+                wall_thickness_m,
+            } => {
+                let c = Vector2::from(*centre_m);
+                let across = Vector2::new(-yaw_rad.sin(), yaw_rad.cos());
+                let offset = across * (width_m / 2.0 + wall_thickness_m / 2.0);
+                [c + offset, c - offset]
+                    .map(|w| Obb::new(w, *length_m, *wall_thickness_m, *yaw_rad))
+                    .to_vec()
+            }
+            Self::Crossbar {
+                centre_m,
+                yaw_rad,
+                span_m,
+                thickness_m,
+                ..
+            } => vec![Obb::new(
+                Vector2::from(*centre_m),
+                *thickness_m,
+                *span_m,
+                *yaw_rad,
+            )],
+            Self::Low {
+                centre_m,
+                yaw_rad,
+                size_m,
+                ..
+            } => vec![Obb::new(
+                Vector2::from(*centre_m),
+                size_m[0],
+                size_m[1],
+                *yaw_rad,
+            )],
+        }
+    }
+
+    /// What a plot calls the obstacle.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Self::NarrowPassage { .. } => "passage",
+            Self::Crossbar { .. } => "crossbar",
+            Self::Low { .. } => "low obstacle",
+        }
     }
 }
 
@@ -383,64 +443,24 @@ impl World {
         }
         for (i, obstacle) in self.params.obstacles.iter().enumerate() {
             let contact = Contact::Obstacle(i);
-            match obstacle {
-                Obstacle::NarrowPassage {
-                    centre_m,
-                    yaw_rad,
-                    width_m,
-                    length_m,
-                    wall_thickness_m,
-                } => {
-                    let c = Vector2::from(*centre_m);
-                    let across = Vector2::new(-yaw_rad.sin(), yaw_rad.cos());
-                    let offset = across * (width_m / 2.0 + wall_thickness_m / 2.0);
-                    let walls = [c + offset, c - offset]
-                        .map(|w| Obb::new(w, *length_m, *wall_thickness_m, *yaw_rad));
-                    for (part, obb, _) in &parts {
-                        if walls.iter().any(|w| w.overlaps(obb)) {
-                            out.push(Collision {
-                                contact,
-                                part: *part,
-                            });
-                        }
-                    }
-                }
-                Obstacle::Crossbar {
-                    centre_m,
-                    yaw_rad,
-                    span_m,
-                    height_m,
-                    thickness_m,
-                } => {
-                    let bar = Obb::new(Vector2::from(*centre_m), *thickness_m, *span_m, *yaw_rad);
-                    for (part, obb, top) in &parts {
-                        if *top > *height_m && bar.overlaps(obb) {
-                            out.push(Collision {
-                                contact,
-                                part: *part,
-                            });
-                        }
-                    }
-                }
-                Obstacle::Low {
-                    centre_m,
-                    yaw_rad,
-                    size_m,
-                    height_m,
-                } => {
-                    let block = Obb::new(Vector2::from(*centre_m), size_m[0], size_m[1], *yaw_rad);
-                    for (part, obb, _) in &parts {
-                        let hit = match part {
-                            VehiclePart::Body => footprint.body_underside_m < *height_m,
-                            VehiclePart::Hull(_) => true,
-                        };
-                        if hit && block.overlaps(obb) {
-                            out.push(Collision {
-                                contact,
-                                part: *part,
-                            });
-                        }
-                    }
+            let boxes = obstacle.plan_boxes();
+            for (part, obb, top) in &parts {
+                // A crossbar is hit by what reaches above it; a low obstacle by the hulls, and
+                // by the body when its underside is lower than the obstacle; passage walls by
+                // anything.
+                let reaches = match obstacle {
+                    Obstacle::NarrowPassage { .. } => true,
+                    Obstacle::Crossbar { height_m, .. } => *top > *height_m,
+                    Obstacle::Low { height_m, .. } => match part {
+                        VehiclePart::Body => footprint.body_underside_m < *height_m,
+                        VehiclePart::Hull(_) => true,
+                    },
+                };
+                if reaches && boxes.iter().any(|b| b.overlaps(obb)) {
+                    out.push(Collision {
+                        contact,
+                        part: *part,
+                    });
                 }
             }
         }

@@ -1,0 +1,252 @@
+//! The movement and joint controllers of a run, as one component with one `tick`: the MPC
+//! at its own rate turns the reference horizon into a body-velocity command, the velocity
+//! loops turn that into a wrench, the thrust allocation (rebuilt from the joint encoders when
+//! the posture changes) into thruster duty cycles, and the joint position loops turn the joint
+//! targets into joint rates.
+//!
+//! Failures are counted, not hidden: an MPC step that falls back or fails, an allocator that
+//! cannot be rebuilt for a posture (the previous one is kept) and an allocation that fails
+//! (the thrusters get zero for that tick).
+
+use crate::control::allocation::pwm::duty_from_thrust;
+use crate::control::allocation::{Allocator, AllocatorSettings, ThrusterLayout};
+use crate::control::mpc::{Mpc, MpcStatus};
+use crate::control::pid::{Pid, PidConfig, PidGains};
+use crate::control::reference::RefPoint;
+use crate::control::velocity::VelocityController;
+use crate::mission::runner::RunError;
+use crate::mission::spec::ControlSpec;
+use crate::model::{LegJoints, Period, Pose2, Posture, SimTime, Twist2, VehicleParams};
+use crate::plant::{Commands, ThrusterCommand};
+use serde::Serialize;
+
+/// Counts of the control stack's failures over a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct ControlFaults {
+    /// MPC steps that returned an error (the velocity command went to zero).
+    pub mpc_errors: u64,
+    /// Allocator rebuilds that failed for a new posture (the previous allocator was kept).
+    pub allocator_rebuild_failures: u64,
+    /// Allocations that failed (zero thrust for that tick).
+    pub allocation_failures: u64,
+}
+
+/// What the movement controller is asked to do this tick.
+#[derive(Debug, Clone)]
+pub enum VelocityDemand {
+    /// Track the reference: the horizon is built only when the MPC runs.
+    Reference,
+    /// Apply a body velocity directly (teleop).
+    Direct(Twist2),
+}
+
+/// Something the MPC reported, for the run's events.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MpcNote {
+    /// The solve ended without a solution: the fallback was used.
+    Fallback(String),
+    /// The MPC step failed: the velocity command went to zero.
+    Error(String),
+}
+
+/// The controllers (module docs).
+pub struct ControlStack {
+    mpc: Mpc,
+    mpc_period: Period,
+    next_mpc: SimTime,
+    velocity: VelocityController,
+    allocator: Allocator,
+    allocator_posture: Posture,
+    joint_pids: Vec<Pid>,
+    dt_s: f64,
+    v_cmd: Twist2,
+    thrust_n: [f64; 4],
+    duty_pct: [f64; 4],
+    neutral_duty_pct: f64,
+    faults: ControlFaults,
+}
+
+/// The velocity loops' integral time, s.
+const VELOCITY_INTEGRAL_TIME_S: f64 = 2.0;
+
+impl ControlStack {
+    /// The controllers of `control` for `vehicle`, starting in `posture`, ticking every
+    /// `period`.
+    ///
+    /// # Errors
+    /// [`RunError`] when the MPC or the allocator cannot be built.
+    pub fn new(
+        control: &ControlSpec,
+        vehicle: &VehicleParams,
+        posture: &Posture,
+        period: Period,
+    ) -> Result<Self, RunError> {
+        let layout = ThrusterLayout::from_kinematics(vehicle, posture);
+        let allocator = Allocator::new(&layout, &vehicle.thruster, &AllocatorSettings::default())?;
+        let joint_gains = PidGains {
+            kp: control.joint_kp_per_s,
+            ki: control.joint_ki_per_s2,
+            kd: 0.0,
+        };
+        Ok(Self {
+            mpc: Mpc::new(control.mpc.clone())?,
+            mpc_period: Period(SimTime::from_secs_f64(control.mpc.ts_s).0.max(1)),
+            next_mpc: SimTime::ZERO,
+            velocity: VelocityController::new(
+                &vehicle.hydro,
+                vehicle.mass_kg,
+                control.velocity_time_constant_s,
+                VELOCITY_INTEGRAL_TIME_S,
+            ),
+            allocator,
+            allocator_posture: *posture,
+            joint_pids: (0..16)
+                .map(|_| Pid::new(PidConfig::new(joint_gains)))
+                .collect(),
+            dt_s: period.as_secs_f64(),
+            v_cmd: Twist2::default(),
+            thrust_n: [0.0; 4],
+            duty_pct: [vehicle.thruster.pwm.duty_neutral_pct; 4],
+            neutral_duty_pct: vehicle.thruster.pwm.duty_neutral_pct,
+            faults: ControlFaults::default(),
+        })
+    }
+
+    /// The MPC (its settings and statistics).
+    pub fn mpc(&self) -> &Mpc {
+        &self.mpc
+    }
+
+    /// The last body-velocity command.
+    pub fn velocity_command(&self) -> Twist2 {
+        self.v_cmd
+    }
+
+    /// The last duty cycles commanded, %.
+    pub fn duty_pct(&self) -> [f64; 4] {
+        self.duty_pct
+    }
+
+    /// The thrust the allocator last asked for, N.
+    pub fn thrust_n(&self) -> [f64; 4] {
+        self.thrust_n
+    }
+
+    /// The safe state's commands (thrusters at zero, joints still); the velocity command is
+    /// reset, so that the movement resumes from the MPC's next solve.
+    pub fn safe_state(&mut self) -> Commands {
+        self.v_cmd = Twist2::default();
+        self.thrust_n = [0.0; 4];
+        self.duty_pct = [self.neutral_duty_pct; 4];
+        Commands {
+            thrusters: ThrusterCommand::ThrustN([0.0; 4]),
+            ..Commands::stop()
+        }
+    }
+
+    /// The failures so far.
+    pub fn faults(&self) -> ControlFaults {
+        self.faults
+    }
+
+    /// Whether the MPC runs at `now` (its horizon is then needed).
+    pub fn mpc_due(&self, now: SimTime) -> bool {
+        now >= self.next_mpc
+    }
+
+    /// One control tick: the commands for the actuators. `horizon` gives the reference
+    /// points from now (called only when the MPC runs); `pose` and `twist` are the estimates;
+    /// `encoders` the joint readings; `joint_target` where the joints should go.
+    #[allow(clippy::too_many_arguments)]
+    pub fn tick(
+        &mut self,
+        now: SimTime,
+        demand: &VelocityDemand,
+        horizon: impl FnOnce(usize) -> Vec<RefPoint>,
+        pose: &Pose2,
+        twist: &Twist2,
+        encoders: &Posture,
+        joint_target: &Posture,
+        vehicle: &VehicleParams,
+    ) -> (Commands, Option<MpcNote>) {
+        let note = match demand {
+            VelocityDemand::Direct(v) => {
+                self.v_cmd = *v;
+                None
+            }
+            VelocityDemand::Reference if self.mpc_due(now) => {
+                self.next_mpc = self.next_mpc.after(self.mpc_period);
+                self.mpc_step(pose, horizon(self.mpc.settings().horizon_steps + 1))
+            }
+            VelocityDemand::Reference => None,
+        };
+        let wrench = self.velocity.update(&self.v_cmd, twist, self.dt_s);
+        self.update_allocator(encoders, vehicle);
+        let thrust = match self.allocator.min_peak(&wrench) {
+            Ok(a) => a.thrust_n,
+            Err(_) => {
+                self.faults.allocation_failures += 1;
+                [0.0; 4]
+            }
+        };
+        self.thrust_n = thrust;
+        self.duty_pct = thrust.map(|f| duty_from_thrust(&vehicle.thruster, f));
+        let joint_rates = self.joint_rates(encoders, joint_target);
+        let commands = Commands {
+            thrusters: ThrusterCommand::DutyPct(self.duty_pct),
+            joint_rates,
+            release_payload: false,
+        };
+        (commands, note)
+    }
+
+    fn mpc_step(&mut self, pose: &Pose2, refs: Vec<RefPoint>) -> Option<MpcNote> {
+        let eta_e = pose.error_to(&refs[0].pose);
+        match self.mpc.step(&eta_e, &refs) {
+            Ok(out) => {
+                self.v_cmd = Twist2::from_vector(&out.command);
+                (!matches!(out.status, MpcStatus::Solved | MpcStatus::AlmostSolved))
+                    .then(|| MpcNote::Fallback(format!("{:?}", out.status)))
+            }
+            Err(e) => {
+                self.faults.mpc_errors += 1;
+                self.v_cmd = Twist2::default();
+                Some(MpcNote::Error(e.to_string()))
+            }
+        }
+    }
+
+    /// Rebuilds the allocator when the encoders show a new posture.
+    fn update_allocator(&mut self, encoders: &Posture, vehicle: &VehicleParams) {
+        if *encoders == self.allocator_posture {
+            return;
+        }
+        let layout = ThrusterLayout::from_kinematics(vehicle, encoders);
+        match Allocator::new(&layout, &vehicle.thruster, &AllocatorSettings::default()) {
+            Ok(a) => {
+                self.allocator = a;
+                self.allocator_posture = *encoders;
+            }
+            Err(_) => self.faults.allocator_rebuild_failures += 1,
+        }
+    }
+
+    /// The joint position loops: rate commands towards `target`.
+    fn joint_rates(&mut self, encoders: &Posture, target: &Posture) -> [LegJoints; 4] {
+        let dt = self.dt_s;
+        std::array::from_fn(|leg| {
+            let q = encoders.legs[leg];
+            let d = target.legs[leg];
+            let pairs = [
+                (d.hee_rad, q.hee_rad),
+                (d.hfe_rad, q.hfe_rad),
+                (d.kfe_rad, q.kfe_rad),
+                (d.aee_rad, q.aee_rad),
+            ];
+            let r: [f64; 4] = std::array::from_fn(|j| {
+                self.joint_pids[leg * 4 + j].update(pairs[j].0, pairs[j].1, dt)
+            });
+            LegJoints::new(r[0], r[1], r[2], r[3])
+        })
+    }
+}
