@@ -1,6 +1,7 @@
 //! The `quadboat` binary end to end: outputs, exit statuses and error messages.
 
-use crate::support::quadboat;
+use crate::support::{quadboat, quadboat_in};
+use std::path::Path;
 
 #[test]
 fn vehicle_json_reports_the_envelope_and_reach() {
@@ -78,4 +79,126 @@ fn bad_vehicle_files_exit_2_with_file_line_and_field() {
     let out = quadboat(&["vehicle", "--vehicle", missing.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("absent.yaml"));
+}
+
+#[test]
+fn version_names_the_cargo_version_and_the_git_commit() {
+    let out = quadboat(&["--version"]);
+    assert!(out.status.success());
+    let line = String::from_utf8(out.stdout).unwrap();
+    let prefix = format!("quadboat {} (commit ", env!("CARGO_PKG_VERSION"));
+    let commit = line
+        .trim_end()
+        .strip_prefix(&prefix)
+        .and_then(|rest| rest.strip_suffix(')'))
+        .unwrap_or_else(|| panic!("{line:?} is not `{prefix}<commit>)`"));
+    let hash = commit.strip_suffix("-dirty").unwrap_or(commit);
+    // Built from this checkout, the commit is its HEAD; without git it is `unknown`.
+    let head = std::process::Command::new("git")
+        .args([
+            "-C",
+            env!("CARGO_MANIFEST_DIR"),
+            "rev-parse",
+            "--short",
+            "HEAD",
+        ])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
+    match head {
+        Some(head) => assert_eq!(hash, head, "{line}"),
+        None => assert_eq!(commit, "unknown", "{line}"),
+    }
+}
+
+/// A short mission that names a vehicle file beside it.
+const ANYWHERE_MISSION: &str = "\
+name: anywhere
+seed: 1
+vehicle_file: boat.yaml
+world:
+  boundary: {kind: open_water}
+start:
+  position_m: [0.0, 0.0]
+steps:
+  - name: out
+    approach: {point_m: [1.0, 0.0], speed_mps: 0.3}
+    timeout_s: 60
+";
+
+/// The one report folder under `dir`, checked for the report's main files.
+fn report_in(dir: &Path) -> std::path::PathBuf {
+    let found: Vec<_> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(found.len(), 1, "{found:?}");
+    for file in ["summary.json", "telemetry.csv", "events.jsonl"] {
+        assert!(
+            found[0].join(file).is_file(),
+            "{}",
+            found[0].join(file).display()
+        );
+    }
+    found[0].clone()
+}
+
+/// Runs `quadboat run ARGS --quiet` from `cwd`, which must succeed.
+fn run_succeeds_in(cwd: &Path, args: &[&str]) {
+    let out = quadboat_in(cwd, &[&["run", "--quiet"], args].concat());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn run_from_any_directory_reads_files_beside_the_mission_and_writes_where_it_is_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mission_dir = tmp.path().join("some/dir");
+    std::fs::create_dir_all(&mission_dir).unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/quadboat.yaml");
+    std::fs::copy(shipped, mission_dir.join("boat.yaml")).unwrap();
+    let mission = mission_dir.join("mission.yaml");
+    std::fs::write(&mission, ANYWHERE_MISSION).unwrap();
+    // Run from a folder with neither the vehicle file nor the repository's files.
+    let cwd = tmp.path().join("elsewhere");
+    std::fs::create_dir_all(&cwd).unwrap();
+
+    run_succeeds_in(&cwd, &[mission.to_str().unwrap()]);
+    // The default report folder: runs/<mission>-<UTC time> under the current directory.
+    let report = report_in(&cwd.join("runs"));
+    let name = report.file_name().unwrap().to_string_lossy().into_owned();
+    assert!(
+        name.starts_with("anywhere-") && name.ends_with('Z'),
+        "{name}"
+    );
+
+    // A relative mission path and --out, both from the current directory.
+    run_succeeds_in(&cwd, &["../some/dir/mission.yaml", "--out", "report"]);
+    assert!(cwd.join("report/summary.json").is_file());
+
+    // The vehicle file is looked for beside the mission, not in the current directory.
+    std::fs::rename(mission_dir.join("boat.yaml"), cwd.join("boat.yaml")).unwrap();
+    let out = quadboat_in(
+        &cwd,
+        &["run", mission.to_str().unwrap(), "--quiet", "--out", "x"],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("boat.yaml"), "{err}");
+    assert!(!cwd.join("x").exists());
+}
+
+#[test]
+fn run_without_a_vehicle_uses_the_compiled_in_defaults_from_any_directory() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mission = tmp.path().join("mission.yaml");
+    let text = ANYWHERE_MISSION.replace("vehicle_file: boat.yaml\n", "");
+    std::fs::write(&mission, text).unwrap();
+    let cwd = tempfile::tempdir().unwrap();
+    run_succeeds_in(cwd.path(), &[mission.to_str().unwrap()]);
+    report_in(&cwd.path().join("runs"));
 }
