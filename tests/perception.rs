@@ -1,5 +1,6 @@
 //! Integration tests of the perception module on real images with ground truth
-//! (`../shared/testdata/apriltag`, see its README) and on synthetic frames.
+//! (`apriltag/` of the test data, found and checked by `support::testdata`) and on synthetic
+//! frames.
 
 use nalgebra::Point2;
 use quadboat::perception::apriltag::{
@@ -7,12 +8,9 @@ use quadboat::perception::apriltag::{
 };
 use std::path::PathBuf;
 
+/// The AprilTag test data file `rel` (under `apriltag/`), from the verified copy.
 pub(crate) fn testdata(rel: &str) -> PathBuf {
-    PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../shared/testdata/apriltag/"
-    ))
-    .join(rel)
+    crate::support::testdata(&format!("apriltag/{rel}"))
 }
 
 pub(crate) fn gray(rel: &str) -> image::GrayImage {
