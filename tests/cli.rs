@@ -144,9 +144,9 @@ fn report_in(dir: &Path) -> std::path::PathBuf {
     found[0].clone()
 }
 
-/// Runs `quadboat run ARGS --quiet` from `cwd`, which must succeed.
-fn run_succeeds_in(cwd: &Path, args: &[&str]) {
-    let out = quadboat_in(cwd, &[&["run", "--quiet"], args].concat());
+/// Runs `quadboat ARGS` from `cwd`, which must succeed.
+fn succeeds_in(cwd: &Path, args: &[&str]) {
+    let out = quadboat_in(cwd, args);
     assert!(
         out.status.success(),
         "{}",
@@ -167,7 +167,7 @@ fn run_from_any_directory_reads_files_beside_the_mission_and_writes_where_it_is_
     let cwd = tmp.path().join("elsewhere");
     std::fs::create_dir_all(&cwd).unwrap();
 
-    run_succeeds_in(&cwd, &[mission.to_str().unwrap()]);
+    succeeds_in(&cwd, &["run", "--quiet", mission.to_str().unwrap()]);
     // The default report folder: runs/<mission>-<UTC time> under the current directory.
     let report = report_in(&cwd.join("runs"));
     let name = report.file_name().unwrap().to_string_lossy().into_owned();
@@ -177,7 +177,16 @@ fn run_from_any_directory_reads_files_beside_the_mission_and_writes_where_it_is_
     );
 
     // A relative mission path and --out, both from the current directory.
-    run_succeeds_in(&cwd, &["../some/dir/mission.yaml", "--out", "report"]);
+    succeeds_in(
+        &cwd,
+        &[
+            "run",
+            "--quiet",
+            "../some/dir/mission.yaml",
+            "--out",
+            "report",
+        ],
+    );
     assert!(cwd.join("report/summary.json").is_file());
 
     // The vehicle file is looked for beside the mission, not in the current directory.
@@ -199,6 +208,37 @@ fn run_without_a_vehicle_uses_the_compiled_in_defaults_from_any_directory() {
     let text = ANYWHERE_MISSION.replace("vehicle_file: boat.yaml\n", "");
     std::fs::write(&mission, text).unwrap();
     let cwd = tempfile::tempdir().unwrap();
-    run_succeeds_in(cwd.path(), &[mission.to_str().unwrap()]);
+    succeeds_in(cwd.path(), &["run", "--quiet", mission.to_str().unwrap()]);
     report_in(&cwd.path().join("runs"));
+}
+
+#[test]
+fn eval_from_any_directory_reads_the_mission_and_vehicle_beside_the_campaign() {
+    let tmp = tempfile::tempdir().unwrap();
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/campaigns");
+    let dir = tmp.path().join("campaign");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(corpus.join("valid-short.yaml"), dir.join("short.yaml")).unwrap();
+    let mission = std::fs::read_to_string(corpus.join("short-approach.yaml")).unwrap();
+    std::fs::write(
+        dir.join("short-approach.yaml"),
+        format!("vehicle_file: boat.yaml\n{mission}"),
+    )
+    .unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/quadboat.yaml");
+    std::fs::copy(shipped, dir.join("boat.yaml")).unwrap();
+    let cwd = tmp.path().join("elsewhere");
+    std::fs::create_dir_all(&cwd).unwrap();
+
+    let args = [
+        "eval",
+        "../campaign/short.yaml",
+        "--trials",
+        "1",
+        "--out",
+        "out",
+        "--quiet",
+    ];
+    succeeds_in(&cwd, &args);
+    assert!(cwd.join("out/summary.json").is_file());
 }
