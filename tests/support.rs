@@ -29,7 +29,8 @@ pub fn quadboat_in(dir: &Path, args: &[&str]) -> Output {
 }
 
 /// The environment variable that names a copy of the test data (the folder holding
-/// `apriltag/`); when set, it is the only place looked at.
+/// `apriltag/`; a relative path is from the repository, where `cargo test` runs the tests);
+/// when set, it is the only place looked at.
 pub const TESTDATA_ENV: &str = "QUADBOAT_TESTDATA";
 
 /// The committed manifest: path, SHA-256, license and source of every test data file.
