@@ -107,7 +107,10 @@ fn drawn_parameters_reach_the_mission_with_degrees_converted() {
         let current = values["current_speed_mps"].as_f64().unwrap();
         assert!(current == 0.0 || current == 0.02, "{current}");
         assert_eq!(spec.world.environment.current.speed_mps, current);
-        assert_eq!(spec.steps[0].approach.as_ref().unwrap().speed_mps, 0.25);
+        let quadboat::mission::spec::StepAction::Approach(a) = &spec.steps[0].action else {
+            panic!("step 0 is an approach")
+        };
+        assert_eq!(a.speed_mps, 0.25);
         // The same trial at the other point draws the same values (common random numbers).
         let (_, other) = trial_mission(&campaign, &points[0], seed).unwrap();
         assert_eq!(other["start_x_m"], values["start_x_m"]);

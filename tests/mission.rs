@@ -2,7 +2,7 @@
 //! the maneuverability pairs, determinism.
 
 use quadboat::mission::runner::{FailureReason, Outcome, RunOutput};
-use quadboat::mission::spec::MissionSpec;
+use quadboat::mission::spec::{MissionSpec, StepAction};
 use quadboat::sim::scenario::run_mission;
 use std::path::Path;
 
@@ -197,7 +197,7 @@ fn a_lost_tag_triggers_a_search_then_recovery() {
     let spec = spec_from("visual-step-x", |s| {
         s.start.position_m = [2.58, 3.6];
         s.steps[0].timeout_s = Some(200.0);
-        if let Some(st) = s.steps[0].settle.as_mut() {
+        if let StepAction::Settle(st) = &mut s.steps[0].action {
             st.search_when_lost = Some(quadboat::mission::spec::SearchSpec {
                 target: "tag".into(),
                 pattern: Default::default(),
@@ -233,7 +233,7 @@ fn a_lost_tag_triggers_a_search_then_recovery() {
 fn a_pickup_miss_resettles_and_retries() {
     // A capture radius of 2 mm cannot be met: the pickup fails, re-settles, fails again.
     let spec = spec_from("pickup-indoor", |s| {
-        if let Some(p) = s.steps[3].pickup.as_mut() {
+        if let StepAction::Pickup(p) = &mut s.steps[3].action {
             p.capture_radius_m = 0.002;
         }
         s.steps[3].on_failure = quadboat::mission::spec::OnFailure::Retry {
@@ -295,7 +295,7 @@ fn outdoor_pickup_rescues_the_target_in_wind_waves_and_glare() {
     // crossing the tolerance (checked on the fast model perception, seed 1).
     let raw = spec_from("pickup-outdoor", |s| {
         s.perception.mode = quadboat::perception::pipeline::PerceptionMode::Model;
-        if let Some(st) = s.steps[2].settle.as_mut() {
+        if let StepAction::Settle(st) = &mut s.steps[2].action {
             st.smoothing_s = 0.0;
             st.exit_ratio = 1.0;
         }

@@ -8,6 +8,7 @@
 
 use crate::mission::settle::{BodyError, SettleMonitor, SettleState};
 use crate::mission::spec::MissionSpec;
+use crate::mission::spec::StepAction;
 use nalgebra::Vector3;
 use serde::Serialize;
 
@@ -52,7 +53,9 @@ pub fn settle_decisions(mission: &MissionSpec, samples: &[DecisionSample]) -> Ve
     let t0 = samples.first().map_or(0, |s| s.timestamp_ns);
     let mut out = Vec::new();
     for (i, step) in mission.steps.iter().enumerate() {
-        let Some(settle) = &step.settle else { continue };
+        let StepAction::Settle(settle) = &step.action else {
+            continue;
+        };
         let mut monitor = SettleMonitor::new(settle);
         let mut decision = SettleDecision {
             step: step.name.clone(),
@@ -67,7 +70,7 @@ pub fn settle_decisions(mission: &MissionSpec, samples: &[DecisionSample]) -> Ve
             pickup_step: mission
                 .steps
                 .get(i + 1)
-                .filter(|s| s.pickup.is_some())
+                .filter(|s| matches!(s.action, StepAction::Pickup(_)))
                 .map(|s| s.name.clone()),
             pickup_attempt_after_s: None,
         };

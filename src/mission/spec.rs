@@ -328,137 +328,264 @@ pub enum OnFailure {
     Goto(String),
 }
 
-/// One step.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// One step: its name, timeout and failure handling, and exactly one action.
+///
+/// In YAML the action is a key of the step's mapping named after its kind
+/// (`approach: {...}`); a step with none, two, or an unknown key is an error at its line.
+#[derive(Debug, Clone, PartialEq)]
 pub struct StepSpec {
     /// Unique name.
     pub name: String,
     /// Longest the step may run, s (none: until done).
-    #[serde(default)]
     pub timeout_s: Option<f64>,
     /// What failure leads to.
-    #[serde(default, with = "serde_yaml::with::singleton_map")]
     pub on_failure: OnFailure,
+    /// What the step does.
+    pub action: StepAction,
+}
+
+/// What a step does.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepAction {
     /// Drive to a standoff from a target or to a point.
-    #[serde(default)]
-    pub approach: Option<ApproachSpec>,
+    Approach(ApproachSpec),
     /// Follow a trajectory.
-    #[serde(default)]
-    pub track: Option<TrackSpec>,
+    Track(TrackSpec),
     /// Change posture.
-    #[serde(default)]
-    pub posture: Option<PostureSpec>,
+    Posture(PostureSpec),
     /// Move one leg end point along a circle.
-    #[serde(default)]
-    pub leg_track: Option<LegTrackSpec>,
+    LegTrack(LegTrackSpec),
     /// Timed velocity commands.
-    #[serde(default)]
-    pub teleop: Option<TeleopSpec>,
+    Teleop(TeleopSpec),
     /// Hold position.
-    #[serde(default)]
-    pub wait: Option<WaitSpec>,
+    Wait(WaitSpec),
     /// Visual servoing until the camera errors stay within tolerance.
-    #[serde(default)]
-    pub settle: Option<SettleSpec>,
+    Settle(SettleSpec),
     /// A search pattern until the tag is in view.
-    #[serde(default)]
-    pub search: Option<SearchSpec>,
+    Search(SearchSpec),
     /// Lower the body over the target, capture it and lift it.
-    #[serde(default)]
-    pub pickup: Option<PickupSpec>,
+    Pickup(PickupSpec),
     /// Carry the target to the shore zone and release it.
-    #[serde(default)]
-    pub transport: Option<TransportSpec>,
+    Transport(TransportSpec),
 }
 
-/// The action of a step, once checked.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum StepAction<'a> {
-    /// See [`ApproachSpec`].
-    Approach(&'a ApproachSpec),
-    /// See [`TrackSpec`].
-    Track(&'a TrackSpec),
-    /// See [`PostureSpec`].
-    Posture(&'a PostureSpec),
-    /// See [`LegTrackSpec`].
-    LegTrack(&'a LegTrackSpec),
-    /// See [`TeleopSpec`].
-    Teleop(&'a TeleopSpec),
-    /// See [`WaitSpec`].
-    Wait(&'a WaitSpec),
-    /// See [`SettleSpec`].
-    Settle(&'a SettleSpec),
-    /// See [`SearchSpec`].
-    Search(&'a SearchSpec),
-    /// See [`PickupSpec`].
-    Pickup(&'a PickupSpec),
-    /// See [`TransportSpec`].
-    Transport(&'a TransportSpec),
-}
-
-/// The action keys a step may hold.
-pub const ACTION_KEYS: [&str; 6] = [
+/// The action keys a step may hold, one per [`StepAction`] variant.
+pub const ACTION_KEYS: [&str; 10] = [
     "approach",
     "track",
     "posture",
     "leg_track",
     "teleop",
     "wait",
+    "settle",
+    "search",
+    "pickup",
+    "transport",
 ];
 
+/// Every key a step's mapping may hold: its own three, then the action keys.
+const STEP_KEYS: [&str; 13] = {
+    let mut keys = [
+        "name",
+        "timeout_s",
+        "on_failure",
+        "",
+        "",
+        "",
+        "",
+        "",
+        "",
+        "",
+        "",
+        "",
+        "",
+    ];
+    let mut i = 0;
+    while i < ACTION_KEYS.len() {
+        keys[3 + i] = ACTION_KEYS[i];
+        i += 1;
+    }
+    keys
+};
+
+impl StepAction {
+    /// The action's YAML key (its kind).
+    pub fn key(&self) -> &'static str {
+        ACTION_KEYS[self.index()]
+    }
+
+    /// The position of the action's key in [`ACTION_KEYS`].
+    fn index(&self) -> usize {
+        match self {
+            Self::Approach(_) => 0,
+            Self::Track(_) => 1,
+            Self::Posture(_) => 2,
+            Self::LegTrack(_) => 3,
+            Self::Teleop(_) => 4,
+            Self::Wait(_) => 5,
+            Self::Settle(_) => 6,
+            Self::Search(_) => 7,
+            Self::Pickup(_) => 8,
+            Self::Transport(_) => 9,
+        }
+    }
+
+    /// Reads the action of key `index` from the value of a step's mapping.
+    fn read<'de, A: serde::de::MapAccess<'de>>(
+        index: usize,
+        map: &mut A,
+    ) -> Result<Self, A::Error> {
+        Ok(match index {
+            0 => Self::Approach(map.next_value()?),
+            1 => Self::Track(map.next_value()?),
+            2 => Self::Posture(map.next_value()?),
+            3 => Self::LegTrack(map.next_value()?),
+            4 => Self::Teleop(map.next_value()?),
+            5 => Self::Wait(map.next_value()?),
+            6 => Self::Settle(map.next_value()?),
+            7 => Self::Search(map.next_value()?),
+            8 => Self::Pickup(map.next_value()?),
+            _ => Self::Transport(map.next_value()?),
+        })
+    }
+}
+
 impl StepSpec {
-    /// The step's one action, or `None` when it has none or several.
-    pub fn action(&self) -> Option<StepAction<'_>> {
-        let all = [
-            self.approach.as_ref().map(StepAction::Approach),
-            self.track.as_ref().map(StepAction::Track),
-            self.posture.as_ref().map(StepAction::Posture),
-            self.leg_track.as_ref().map(StepAction::LegTrack),
-            self.teleop.as_ref().map(StepAction::Teleop),
-            self.wait.as_ref().map(StepAction::Wait),
-            self.settle.as_ref().map(StepAction::Settle),
-            self.search.as_ref().map(StepAction::Search),
-            self.pickup.as_ref().map(StepAction::Pickup),
-            self.transport.as_ref().map(StepAction::Transport),
-        ];
-        let mut set = all.into_iter().flatten();
-        let first = set.next()?;
-        set.next().is_none().then_some(first)
-    }
-
-    /// The action keys the step holds, in the order of [`ACTION_KEYS`].
-    pub fn action_keys(&self) -> Vec<&'static str> {
-        let present = [
-            self.approach.is_some(),
-            self.track.is_some(),
-            self.posture.is_some(),
-            self.leg_track.is_some(),
-            self.teleop.is_some(),
-            self.wait.is_some(),
-        ];
-        ACTION_KEYS
-            .into_iter()
-            .zip(present)
-            .filter_map(|(k, p)| p.then_some(k))
-            .collect()
-    }
-
     /// The kind name of the step's action.
     pub fn kind(&self) -> &'static str {
-        match self.action() {
-            Some(StepAction::Approach(_)) => "approach",
-            Some(StepAction::Track(_)) => "track",
-            Some(StepAction::Posture(_)) => "posture",
-            Some(StepAction::LegTrack(_)) => "leg_track",
-            Some(StepAction::Teleop(_)) => "teleop",
-            Some(StepAction::Wait(_)) => "wait",
-            Some(StepAction::Settle(_)) => "settle",
-            Some(StepAction::Search(_)) => "search",
-            Some(StepAction::Pickup(_)) => "pickup",
-            Some(StepAction::Transport(_)) => "transport",
-            None => "none",
+        self.action.key()
+    }
+}
+
+/// A key of a step's mapping.
+enum StepKey {
+    Name,
+    TimeoutS,
+    OnFailure,
+    /// The action key at this index of [`ACTION_KEYS`].
+    Action(usize),
+}
+
+impl<'de> Deserialize<'de> for StepKey {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct KeyVisitor;
+        impl serde::de::Visitor<'_> for KeyVisitor {
+            type Value = StepKey;
+
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a step key")
+            }
+
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<StepKey, E> {
+                Ok(match v {
+                    "name" => StepKey::Name,
+                    "timeout_s" => StepKey::TimeoutS,
+                    "on_failure" => StepKey::OnFailure,
+                    other => match ACTION_KEYS.iter().position(|k| *k == other) {
+                        Some(i) => StepKey::Action(i),
+                        None => return Err(E::unknown_field(other, &STEP_KEYS)),
+                    },
+                })
+            }
         }
+        d.deserialize_identifier(KeyVisitor)
+    }
+}
+
+/// `on_failure` as YAML writes it (`abort`, `{retry: {...}}`, `{goto: step}`).
+#[derive(Deserialize, Serialize)]
+struct OnFailureYaml(#[serde(with = "serde_yaml::with::singleton_map")] OnFailure);
+
+impl<'de> Deserialize<'de> for StepSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct StepVisitor;
+        impl<'de> serde::de::Visitor<'de> for StepVisitor {
+            type Value = StepSpec;
+
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a step: `name`, an action key and optional `timeout_s`, `on_failure`")
+            }
+
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<StepSpec, A::Error> {
+                use serde::de::Error;
+                let mut name: Option<String> = None;
+                let mut timeout_s: Option<Option<f64>> = None;
+                let mut on_failure: Option<OnFailure> = None;
+                let mut action: Option<StepAction> = None;
+                while let Some(key) = map.next_key::<StepKey>()? {
+                    match key {
+                        StepKey::Name if name.is_some() => {
+                            return Err(A::Error::duplicate_field("name"))
+                        }
+                        StepKey::Name => name = Some(map.next_value()?),
+                        StepKey::TimeoutS if timeout_s.is_some() => {
+                            return Err(A::Error::duplicate_field("timeout_s"))
+                        }
+                        StepKey::TimeoutS => timeout_s = Some(map.next_value()?),
+                        StepKey::OnFailure if on_failure.is_some() => {
+                            return Err(A::Error::duplicate_field("on_failure"))
+                        }
+                        StepKey::OnFailure => {
+                            on_failure = Some(map.next_value::<OnFailureYaml>()?.0)
+                        }
+                        StepKey::Action(i) => {
+                            if let Some(first) = &action {
+                                let (a, b) = (first.index().min(i), first.index().max(i));
+                                return Err(A::Error::custom(format!(
+                                    "found {} and {}, expected exactly one action key among \
+                                     {ACTION_KEYS:?}",
+                                    ACTION_KEYS[a], ACTION_KEYS[b]
+                                )));
+                            }
+                            action = Some(StepAction::read(i, &mut map)?);
+                        }
+                    }
+                }
+                let name = name.ok_or_else(|| A::Error::missing_field("name"))?;
+                let action = action.ok_or_else(|| {
+                    A::Error::custom(format!(
+                        "step `{name}` has no action key, expected exactly one among \
+                         {ACTION_KEYS:?}"
+                    ))
+                })?;
+                Ok(StepSpec {
+                    name,
+                    timeout_s: timeout_s.flatten(),
+                    on_failure: on_failure.unwrap_or_default(),
+                    action,
+                })
+            }
+        }
+        d.deserialize_map(StepVisitor)
+    }
+}
+
+impl Serialize for StepSpec {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = s.serialize_map(None)?;
+        m.serialize_entry("name", &self.name)?;
+        if let Some(t) = self.timeout_s {
+            m.serialize_entry("timeout_s", &t)?;
+        }
+        m.serialize_entry("on_failure", &OnFailureYaml(self.on_failure.clone()))?;
+        match &self.action {
+            StepAction::Approach(a) => m.serialize_entry("approach", a)?,
+            StepAction::Track(a) => m.serialize_entry("track", a)?,
+            StepAction::Posture(a) => m.serialize_entry("posture", a)?,
+            StepAction::LegTrack(a) => m.serialize_entry("leg_track", a)?,
+            StepAction::Teleop(a) => m.serialize_entry("teleop", a)?,
+            StepAction::Wait(a) => m.serialize_entry("wait", a)?,
+            StepAction::Settle(a) => m.serialize_entry("settle", a)?,
+            StepAction::Search(a) => m.serialize_entry("search", a)?,
+            StepAction::Pickup(a) => m.serialize_entry("pickup", a)?,
+            StepAction::Transport(a) => m.serialize_entry("transport", a)?,
+        }
+        m.end()
     }
 }
 
@@ -973,20 +1100,7 @@ impl Validate for MissionSpec {
                     }
                 }
             }
-            let Some(action) = step.action() else {
-                let keys = step.action_keys();
-                let found = if keys.is_empty() {
-                    "no action key".to_string()
-                } else {
-                    keys.join(" and ")
-                };
-                return Err(RangeError::new(
-                    format!("steps[{i}]"),
-                    found,
-                    format!("exactly one action key among {ACTION_KEYS:?}"),
-                ));
-            };
-            self.validate_action(action).map_err(at)?;
+            self.validate_action(&step.action).map_err(at)?;
         }
         Ok(())
     }
@@ -1013,7 +1127,7 @@ impl MissionSpec {
         Ok(())
     }
 
-    fn validate_action(&self, action: StepAction<'_>) -> Result<(), RangeError> {
+    fn validate_action(&self, action: &StepAction) -> Result<(), RangeError> {
         match action {
             StepAction::Approach(a) => {
                 match (&a.target, &a.point_m) {

@@ -87,8 +87,7 @@ pub fn start(
     engine: &mut Engine<'_>,
     now: SimTime,
 ) -> Result<Box<dyn Step>, String> {
-    let action = step.action().ok_or("the step has no action")?;
-    Ok(match action {
+    Ok(match &step.action {
         StepAction::Approach(a) => Box::new(Approach::start(a, engine, now)?),
         StepAction::Track(t) => Box::new(Track::start(t, engine, now)?),
         StepAction::Posture(p) => Box::new(PostureChange::start(p, engine)?),

@@ -4,7 +4,7 @@
 //! loop ([`crate::mission::runner::run`]), which sees only the plant boundary.
 
 use crate::mission::runner::{run, Progress, RunError, RunOutput, RunStart};
-use crate::mission::spec::MissionSpec;
+use crate::mission::spec::{MissionSpec, StepAction};
 use crate::model::Pose2;
 use crate::plant::faults::FaultyPlant;
 use crate::sim::camera::RecordedFrame;
@@ -38,7 +38,10 @@ pub fn sim_params(spec: &MissionSpec) -> SimParams {
 fn capture_params(spec: &MissionSpec) -> CaptureParams {
     spec.steps
         .iter()
-        .find_map(|s| s.pickup.as_ref())
+        .find_map(|s| match &s.action {
+            StepAction::Pickup(p) => Some(p),
+            _ => None,
+        })
         .map_or_else(CaptureParams::default, |p| CaptureParams {
             radius_m: p.capture_radius_m,
             max_body_top_m: p.lowered_body_top_m + CAPTURE_HEIGHT_MARGIN_M,
