@@ -77,7 +77,7 @@ fn a_mission_runs_to_the_same_decisions_on_a_plant_without_truth() {
     let kinds = |o: &RunOutput| -> Vec<(String, String)> {
         o.events
             .iter()
-            .map(|e| (e.kind.clone(), format!("{:.2}", e.time_s)))
+            .map(|e| (e.kind.as_str().to_string(), format!("{:.2}", e.time_s)))
             .collect()
     };
     assert_eq!(kinds(&blind), kinds(&with_truth));

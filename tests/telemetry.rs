@@ -13,8 +13,8 @@ use quadboat::telemetry::plot::{
 use quadboat::telemetry::stats::{mean_absolute, quantile};
 use quadboat::telemetry::{
     control_effort, plot_effort, plot_errors, plot_joints, plot_top_view, settling_time_s,
-    tracking_stats, write_json, ErrorStats, Event, PlotSize, RunRecorder, Scene, StatsError,
-    TelemetryRow, WriteError, TELEMETRY_COLUMNS,
+    tracking_stats, write_json, ErrorStats, Event, EventKind, PlotSize, RunRecorder, Scene,
+    StatsError, TelemetryRow, WriteError, TELEMETRY_COLUMNS,
 };
 
 fn row(time_s: f64, pose: [f64; 3], reference: Option<[f64; 3]>) -> TelemetryRow {
@@ -71,10 +71,10 @@ fn run_rows(n: usize) -> Vec<TelemetryRow> {
         .collect()
 }
 
-fn event(time_s: f64, kind: &str) -> Event {
+fn event(time_s: f64, kind: EventKind) -> Event {
     Event {
         time_s,
-        kind: kind.into(),
+        kind,
         step: Some("track".into()),
         detail: format!("at {time_s} s"),
     }
@@ -154,8 +154,8 @@ fn csv_has_unit_header_and_round_trips_the_rows() {
 fn events_are_on_disk_as_soon_as_written() {
     let dir = tempfile::tempdir().unwrap();
     let mut rec = RunRecorder::create(dir.path()).unwrap();
-    rec.event(event(0.0, "step_started")).unwrap();
-    rec.event(event(2.5, "collision")).unwrap();
+    rec.event(event(0.0, EventKind::StepStarted)).unwrap();
+    rec.event(event(2.5, EventKind::Collision)).unwrap();
     // No finish: the lines must already be in the file.
     let text = fs::read_to_string(dir.path().join("events.jsonl")).unwrap();
     let lines: Vec<&str> = text.lines().collect();
@@ -186,7 +186,7 @@ fn record_run(dir: &Path) -> (Vec<u8>, Vec<u8>) {
     let mut rec = RunRecorder::create(dir).unwrap();
     for (k, r) in run_rows(200).into_iter().enumerate() {
         if k % 50 == 0 {
-            rec.event(event(r.time_s, "tick")).unwrap();
+            rec.event(event(r.time_s, EventKind::StepDone)).unwrap();
         }
         rec.record(r).unwrap();
     }

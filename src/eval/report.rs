@@ -4,7 +4,7 @@
 //! against the swept parameter with its interval band, the completion-time histogram, the
 //! failure causes) as PNG and SVG.
 
-use crate::eval::runner::{TrialRecord, NOT_RUN};
+use crate::eval::record::{StepOutcome, TrialRecord};
 use crate::eval::spec::Campaign;
 use crate::eval::stats::{wilson_interval, TimeStats, Z95};
 use crate::telemetry::plot::{
@@ -81,11 +81,14 @@ impl TrialStats {
         let mut failures = BTreeMap::new();
         let mut failed_steps = BTreeMap::new();
         for r in records.iter().filter(|r| !r.success()) {
-            let reason = r.failure_reason.clone().unwrap_or_else(|| "unknown".into());
+            let reason = r
+                .failure_reason
+                .map_or("unknown", |f| f.as_str())
+                .to_string();
             *failures.entry(reason).or_insert(0) += 1;
             // The first failed step in mission order: with retries, a later step's failed
             // run sent the mission back to it, and it ended the mission.
-            if let Some(s) = r.steps.iter().find(|s| s.outcome == "failure") {
+            if let Some(s) = r.steps.iter().find(|s| s.outcome == StepOutcome::Failure) {
                 *failed_steps.entry(s.name.clone()).or_insert(0) += 1;
             }
         }
@@ -105,13 +108,16 @@ impl TrialStats {
                     .filter_map(|r| {
                         r.steps
                             .iter()
-                            .find(|s| s.name == name && s.outcome != NOT_RUN)
+                            .find(|s| s.name == name && s.outcome != StepOutcome::NotRun)
                     })
                     .collect();
                 let durations: Vec<f64> = runs.iter().map(|s| s.duration_s).collect();
                 StepTimes {
                     trials: runs.len() as u64,
-                    failures: runs.iter().filter(|s| s.outcome == "failure").count() as u64,
+                    failures: runs
+                        .iter()
+                        .filter(|s| s.outcome == StepOutcome::Failure)
+                        .count() as u64,
                     duration_s: TimeStats::of(&durations),
                     name,
                 }
@@ -635,12 +641,13 @@ impl Figure for Bars {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::eval::runner::{TrialMetrics, TrialStep};
+    use crate::eval::record::{TrialMetrics, TrialStep};
+    use crate::mission::runner::{FailureReason, Outcome};
 
-    fn step(name: &str, outcome: &str, duration_s: f64) -> TrialStep {
+    fn step(name: &str, outcome: StepOutcome, duration_s: f64) -> TrialStep {
         TrialStep {
             name: name.into(),
-            outcome: outcome.into(),
+            outcome,
             duration_s,
             retries: 0,
         }
@@ -650,7 +657,7 @@ mod tests {
         index: u64,
         duration_s: f64,
         steps: Vec<TrialStep>,
-        reason: Option<&str>,
+        reason: Option<FailureReason>,
     ) -> TrialRecord {
         TrialRecord {
             point: 0,
@@ -658,12 +665,11 @@ mod tests {
             seed: index,
             parameters: BTreeMap::new(),
             outcome: if reason.is_none() {
-                "success"
+                Outcome::Success
             } else {
-                "failure"
-            }
-            .into(),
-            failure_reason: reason.map(str::to_string),
+                Outcome::Failure
+            },
+            failure_reason: reason,
             failure_detail: None,
             duration_s,
             steps,
@@ -681,28 +687,40 @@ mod tests {
             trial(
                 0,
                 10.0,
-                vec![step("a", "success", 4.0), step("b", "success", 6.0)],
+                vec![
+                    step("a", StepOutcome::Success, 4.0),
+                    step("b", StepOutcome::Success, 6.0),
+                ],
                 None,
             ),
             trial(
                 1,
                 30.0,
-                vec![step("a", "success", 2.0), step("b", "success", 28.0)],
+                vec![
+                    step("a", StepOutcome::Success, 2.0),
+                    step("b", StepOutcome::Success, 28.0),
+                ],
                 None,
             ),
             // Failed in `a` by timeout; `b` never ran.
             trial(
                 2,
                 9.0,
-                vec![step("a", "failure", 9.0), step("b", NOT_RUN, 0.0)],
-                Some("step_timeout"),
+                vec![
+                    step("a", StepOutcome::Failure, 9.0),
+                    step("b", StepOutcome::NotRun, 0.0),
+                ],
+                Some(FailureReason::StepTimeout),
             ),
             // `b` failed, sent back to `a`, which then failed: `a` ended it.
             trial(
                 3,
                 12.0,
-                vec![step("a", "failure", 7.0), step("b", "failure", 5.0)],
-                Some("step_failed"),
+                vec![
+                    step("a", StepOutcome::Failure, 7.0),
+                    step("b", StepOutcome::Failure, 5.0),
+                ],
+                Some(FailureReason::StepFailed),
             ),
         ];
         let s = TrialStats::of(&records);

@@ -24,69 +24,10 @@ use std::sync::Mutex;
 
 /// Name of the per-trial results file.
 pub const TRIALS_FILE: &str = "trials.jsonl";
-/// Outcome of a step the mission never reached.
-pub const NOT_RUN: &str = "not_run";
 /// Name of the output's description file.
 pub const META_FILE: &str = "meta.json";
 
-/// One step of a trial.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TrialStep {
-    /// Step name.
-    pub name: String,
-    /// `success` or `failure` (of its last run), or `not_run` when the mission ended before it.
-    pub outcome: String,
-    /// Time spent in it, s.
-    pub duration_s: f64,
-    /// Retries.
-    pub retries: u32,
-}
-
-/// Key metrics of a trial.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TrialMetrics {
-    /// MPC solves.
-    pub mpc_solves: u64,
-    /// MPC fallbacks.
-    pub mpc_fallbacks: u64,
-    /// Collisions recorded.
-    pub collisions: usize,
-}
-
-/// One line of `trials.jsonl`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TrialRecord {
-    /// Sweep point (0 without a sweep).
-    pub point: usize,
-    /// Trial index within the point.
-    pub index: u64,
-    /// The trial's seed (also the mission's).
-    pub seed: u64,
-    /// Every drawn or swept value, by parameter name as written in the campaign.
-    pub parameters: BTreeMap<String, serde_json::Value>,
-    /// `success` or `failure`.
-    pub outcome: String,
-    /// Why it failed (the mission's failure reason).
-    pub failure_reason: Option<String>,
-    /// Detail of the failure.
-    pub failure_detail: Option<String>,
-    /// Simulated duration, s.
-    pub duration_s: f64,
-    /// The steps in mission order.
-    pub steps: Vec<TrialStep>,
-    /// Key metrics.
-    pub metrics: TrialMetrics,
-}
-
-impl TrialRecord {
-    /// The trial succeeded.
-    pub fn success(&self) -> bool {
-        self.outcome == "success"
-    }
-}
+pub use crate::eval::record::{StepOutcome, TrialMetrics, TrialRecord, TrialStep};
 
 /// `--shard K/N`: this process runs the trials whose running number is `K` modulo `N`
 /// (`K` counts from 0, as Slurm's `--array=0-(N-1)` does).
@@ -276,13 +217,6 @@ fn yaml_to_json(v: &serde_yaml::Value) -> serde_json::Value {
     serde_json::to_value(v).unwrap_or(serde_json::Value::Null)
 }
 
-fn enum_name<T: Serialize>(v: &T) -> String {
-    serde_json::to_value(v)
-        .ok()
-        .and_then(|j| j.as_str().map(str::to_string))
-        .unwrap_or_default()
-}
-
 /// Runs one trial to its record.
 fn run_trial(
     campaign: &Campaign,
@@ -322,8 +256,8 @@ fn run_trial(
         index: id.index,
         seed,
         parameters,
-        outcome: enum_name(&out.outcome),
-        failure_reason: out.failure_reason.as_ref().map(enum_name),
+        outcome: out.outcome,
+        failure_reason: out.failure_reason,
         failure_detail: out.failure_detail.clone(),
         duration_s: out.duration_s,
         steps: out
@@ -332,10 +266,10 @@ fn run_trial(
             .map(|s| TrialStep {
                 name: s.name.clone(),
                 // The runner marks a step it never reached as failed without a detail.
-                outcome: if s.outcome == Outcome::Success || s.detail.is_some() {
-                    enum_name(&s.outcome)
-                } else {
-                    NOT_RUN.to_string()
+                outcome: match (s.outcome, &s.detail) {
+                    (Outcome::Success, _) => StepOutcome::Success,
+                    (Outcome::Failure, Some(_)) => StepOutcome::Failure,
+                    (Outcome::Failure, None) => StepOutcome::NotRun,
                 },
                 duration_s: s.duration_s,
                 retries: s.retries,
@@ -702,7 +636,7 @@ mod tests {
             index,
             seed: index,
             parameters: BTreeMap::new(),
-            outcome: "success".into(),
+            outcome: Outcome::Success,
             failure_reason: None,
             failure_detail: None,
             duration_s: 1.5 + index as f64,

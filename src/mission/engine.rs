@@ -11,7 +11,7 @@ use crate::mission::spec::{MissionSpec, TuningSpec};
 use crate::model::{Pose2, Posture, SimTime, VehicleParams};
 use crate::perception::estimator::TargetEstimate;
 use crate::perception::pipeline::{FilterFrame, Pipeline, TrackedTag, VisionStats};
-use crate::telemetry::Event;
+use crate::telemetry::{Event, EventKind};
 use std::str::FromStr;
 
 /// The engine's state (module docs).
@@ -81,10 +81,10 @@ impl<'a> Engine<'a> {
     }
 
     /// Records an event.
-    pub fn event(&mut self, t: SimTime, kind: &str, step: Option<&str>, detail: String) {
+    pub fn event(&mut self, t: SimTime, kind: EventKind, step: Option<&str>, detail: String) {
         self.events.push(Event {
             time_s: t.as_secs_f64(),
-            kind: kind.to_string(),
+            kind,
             step: step.map(str::to_string),
             detail,
         });

@@ -83,8 +83,25 @@ pub enum Verdict {
         /// Time in the safe state, s.
         after_s: f64,
     },
-    /// The streams did not come back in time: the step fails with this reason.
-    Failed(String),
+    /// The streams did not come back in time: the step fails.
+    Failed(FailsafeFailure),
+}
+
+/// A stream that stayed stale past the recovery time.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error(
+    "failsafe: the {stream} stream was stale ({age_s:.2} s old, timeout {timeout_s} s) and did \
+     not recover within {recover_within_s} s"
+)]
+pub struct FailsafeFailure {
+    /// The stale stream.
+    pub stream: Stream,
+    /// The age of its latest message, s.
+    pub age_s: f64,
+    /// Its timeout, s.
+    pub timeout_s: f64,
+    /// How long the step waited, s.
+    pub recover_within_s: f64,
 }
 
 /// The stream monitors of a run (module docs).
@@ -167,12 +184,12 @@ impl Failsafes {
             (Some((since, _)), Some((stream, age_s))) => {
                 let waited_s = (now.0 - since.0) as f64 / 1e9;
                 if waited_s >= self.spec.recover_within_s {
-                    Verdict::Failed(format!(
-                        "failsafe: the {stream} stream was stale ({age_s:.2} s old, timeout {} s) \
-                         and did not recover within {} s",
-                        self.spec.timeout_s(stream),
-                        self.spec.recover_within_s
-                    ))
+                    Verdict::Failed(FailsafeFailure {
+                        stream,
+                        age_s,
+                        timeout_s: self.spec.timeout_s(stream),
+                        recover_within_s: self.spec.recover_within_s,
+                    })
                 } else {
                     Verdict::Holding
                 }
@@ -235,7 +252,10 @@ mod tests {
         assert!(matches!(f.check(at(1.6), &needed), Verdict::Entered { .. }));
         assert_eq!(f.check(at(3.5), &needed), Verdict::Holding);
         match f.check(at(3.6), &needed) {
-            Verdict::Failed(reason) => assert!(reason.contains("joints"), "{reason}"),
+            Verdict::Failed(f) => {
+                assert_eq!(f.stream, Stream::Joints);
+                assert!(f.to_string().contains("the joints stream"), "{f}");
+            }
             v => panic!("{v:?}"),
         }
     }

@@ -24,14 +24,14 @@ use crate::mission::engine::Engine;
 use crate::mission::failsafe::{Failsafes, Verdict};
 use crate::mission::motion::Motion;
 use crate::mission::spec::{MissionSpec, OnFailure};
-use crate::mission::steps::{self, SettleTargets, Step, Tick};
+use crate::mission::steps::{self, SettleTargets, Step, StepError, Tick};
 use crate::model::{Period, Pose2, Posture, SimTime, VehicleParams};
 use crate::perception::pipeline::{body_error, FrameResult, VisionStats};
 use crate::plant::faults::Stream;
 use crate::plant::{BodyPart, Commands, ContactWith, Plant};
-use crate::telemetry::{Event, Scene, TelemetryRow};
+use crate::telemetry::{Event, EventKind, Scene, TelemetryRow};
 use nalgebra::Vector2;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// An error that prevents a run from starting.
 #[derive(Debug, thiserror::Error)]
@@ -51,7 +51,7 @@ pub enum RunError {
 }
 
 /// How a mission or a step ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
     /// Done as asked.
@@ -60,8 +60,18 @@ pub enum Outcome {
     Failure,
 }
 
+impl Outcome {
+    /// The outcome as written in reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Success => "success",
+            Self::Failure => "failure",
+        }
+    }
+}
+
 /// Why a mission failed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FailureReason {
     /// A step failed and its `on_failure` (or its retries) ended the mission.
@@ -76,6 +86,20 @@ pub enum FailureReason {
     MissionTimeLimit,
     /// The simulation diverged.
     SimulationDiverged,
+}
+
+impl FailureReason {
+    /// The reason as written in reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::StepFailed => "step_failed",
+            Self::StepTimeout => "step_timeout",
+            Self::Collision => "collision",
+            Self::GeofenceBreach => "geofence_breach",
+            Self::MissionTimeLimit => "mission_time_limit",
+            Self::SimulationDiverged => "simulation_diverged",
+        }
+    }
 }
 
 /// One step's record.
@@ -297,7 +321,7 @@ impl<P: Plant> Run<'_, P> {
         let now = self.now;
         self.engine.event(
             now,
-            "step_started",
+            EventKind::StepStarted,
             Some(&step.name),
             step.kind().to_string(),
         );
@@ -401,14 +425,14 @@ impl<P: Plant> Run<'_, P> {
             Verdict::Clear => {}
             Verdict::Cleared { after_s } => self.engine.event(
                 now,
-                "failsafe_cleared",
+                EventKind::FailsafeCleared,
                 Some(name),
                 format!("streams back after {after_s:.2} s"),
             ),
             Verdict::Entered { stream, age_s } => {
                 self.engine.event(
                     now,
-                    "failsafe_entered",
+                    EventKind::FailsafeEntered,
                     Some(name),
                     format!("{stream} stale: latest message {age_s:.2} s old"),
                 );
@@ -419,7 +443,7 @@ impl<P: Plant> Run<'_, P> {
                 current.step.hold(now);
                 return (Tick::Running, true);
             }
-            Verdict::Failed(reason) => return (Tick::Failed(reason), true),
+            Verdict::Failed(f) => return (Tick::Failed(StepError::Failsafe(f)), true),
         }
         let tick = current
             .step
@@ -461,9 +485,10 @@ impl<P: Plant> Run<'_, P> {
         let name = self.spec.steps[self.step_index].name.as_str();
         match note {
             Some(MpcNote::Fallback(status)) => {
-                self.engine.event(now, "mpc_fallback", Some(name), status)
+                self.engine
+                    .event(now, EventKind::MpcFallback, Some(name), status)
             }
-            Some(MpcNote::Error(e)) => self.engine.event(now, "mpc_error", Some(name), e),
+            Some(MpcNote::Error(e)) => self.engine.event(now, EventKind::MpcError, Some(name), e),
             None => {}
         }
         commands
@@ -542,9 +567,9 @@ impl<P: Plant> Run<'_, P> {
             // Bumping a floating target is recorded, not fatal (the simulated target keeps
             // its drift: the hull does not push it).
             let kind = if matches!(c.with, ContactWith::Target(_)) {
-                "target_bumped"
+                EventKind::TargetBumped
             } else {
-                "collision"
+                EventKind::Collision
             };
             self.engine.event(
                 self.now,
@@ -599,7 +624,9 @@ impl<P: Plant> Run<'_, P> {
             .is_some_and(|t| now.0 - started.0 >= SimTime::from_secs_f64(t).0);
         match tick {
             Tick::Running if timed_out => {
-                let reason = format!("timed out after {} s", step.timeout_s.unwrap_or(0.0));
+                let reason = StepError::Timeout {
+                    after_s: step.timeout_s.unwrap_or(0.0),
+                };
                 self.current = None;
                 self.fail_step(started, reason, true);
             }
@@ -614,7 +641,7 @@ impl<P: Plant> Run<'_, P> {
                 record.detail = None;
                 record.duration_s += (now.0 - started.0) as f64 / 1e9;
                 self.engine
-                    .event(now, "step_done", Some(&step.name), String::new());
+                    .event(now, EventKind::StepDone, Some(&step.name), String::new());
                 self.current = None;
                 self.step_index += 1;
             }
@@ -626,14 +653,15 @@ impl<P: Plant> Run<'_, P> {
     }
 
     /// Applies a failed step's `on_failure` (the step started at `started`).
-    fn fail_step(&mut self, started: SimTime, reason: String, timeout: bool) {
+    fn fail_step(&mut self, started: SimTime, reason: StepError, timeout: bool) {
         match self.next_after_failure(started, reason, timeout) {
             Next::Goto(i) => self.step_index = i,
             Next::Abort(r, d) => self.failure = Some((r, d)),
         }
     }
 
-    fn next_after_failure(&mut self, started: SimTime, reason: String, timeout: bool) -> Next {
+    fn next_after_failure(&mut self, started: SimTime, reason: StepError, timeout: bool) -> Next {
+        let reason = reason.to_string();
         let index = self.step_index;
         let now = self.now;
         let step = &self.spec.steps[index];
@@ -642,7 +670,7 @@ impl<P: Plant> Run<'_, P> {
         record.duration_s += (now.0 - started.0) as f64 / 1e9;
         record.detail = Some(reason.clone());
         self.engine
-            .event(now, "step_failed", Some(&step.name), reason.clone());
+            .event(now, EventKind::StepFailed, Some(&step.name), reason.clone());
         let kind = if timeout {
             FailureReason::StepTimeout
         } else {
@@ -655,7 +683,8 @@ impl<P: Plant> Run<'_, P> {
                 record.retries += 1;
                 let detail = format!("retry {} of {}", record.retries, times);
                 let target = from.as_ref().and_then(position).unwrap_or(index);
-                self.engine.event(now, "retry", Some(&step.name), detail);
+                self.engine
+                    .event(now, EventKind::Retry, Some(&step.name), detail);
                 Next::Goto(target)
             }
             OnFailure::Retry { times, .. } => Next::Abort(
@@ -673,7 +702,8 @@ impl<P: Plant> Run<'_, P> {
             .failure
             .as_ref()
             .map_or("success".to_string(), |f| f.1.clone());
-        self.engine.event(self.now, "mission_end", None, end);
+        self.engine
+            .event(self.now, EventKind::MissionEnd, None, end);
         let vision = self.engine.vision_stats();
         RunOutput {
             mission: self.spec.name.clone(),

@@ -17,6 +17,7 @@ use crate::mission::spec::{
 };
 use crate::model::{wrap_angle, LegJoints, Period, Pose2, Posture, SimTime, Twist2};
 use crate::perception::pipeline::{body_error, goal_pose};
+use crate::telemetry::EventKind;
 use nalgebra::{Vector2, Vector3};
 use std::sync::Arc;
 
@@ -28,7 +29,69 @@ pub enum Tick {
     /// Done as asked.
     Done,
     /// Failed, with the reason.
-    Failed(String),
+    Failed(StepError),
+}
+
+/// Why a step failed. The messages start with a machine-readable word where a report groups
+/// by it (`tag_lost`, `tag_not_found`, `capture_missed`, `failsafe`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StepError {
+    /// The step could not start (a target without a tag, an unreachable posture, ...).
+    #[error("{0}")]
+    Start(String),
+    /// The tag went out of view while servoing, and no search was asked for.
+    #[error("tag_lost: the tag is out of view")]
+    TagLost,
+    /// The search for a lost tag ended without it.
+    #[error("tag_lost: the search did not find the tag")]
+    LostTagNotFound,
+    /// A search pattern ended without the tag.
+    #[error("tag_not_found: the search pattern ended")]
+    TagNotFound,
+    /// A search pattern could not be built.
+    #[error("{0}")]
+    Search(String),
+    /// The payload switch did not close after the lowering.
+    #[error("capture_missed: the payload switch did not close within {confirm_s} s of the lift")]
+    CaptureMissed {
+        /// How long the switch was given, s.
+        confirm_s: f64,
+    },
+    /// At the shore with the payload switch open.
+    #[error("nothing to release: no target carried")]
+    NothingToRelease,
+    /// The target was let go outside the shore zone.
+    #[error("released outside the shore zone")]
+    OutsideShore,
+    /// A leg circle's point left the leg's workspace.
+    #[error("leg {leg} target unreachable: {reason}")]
+    LegUnreachable {
+        /// Leg 1..4.
+        leg: usize,
+        /// What the inverse kinematics said.
+        reason: String,
+    },
+    /// The step ran past its `timeout_s`.
+    #[error("timed out after {after_s} s")]
+    Timeout {
+        /// The timeout, s.
+        after_s: f64,
+    },
+    /// A sensor stream stayed stale past the failsafe's recovery time.
+    #[error(transparent)]
+    Failsafe(#[from] crate::mission::failsafe::FailsafeFailure),
+}
+
+impl From<String> for StepError {
+    fn from(s: String) -> Self {
+        Self::Start(s)
+    }
+}
+
+impl From<&str> for StepError {
+    fn from(s: &str) -> Self {
+        Self::Start(s.to_string())
+    }
 }
 
 /// A settle step's wanted offset and tolerances, for its metrics when it finishes.
@@ -81,12 +144,12 @@ pub fn secs(t: f64) -> Period {
 /// Starts `step` at `now`: its running state.
 ///
 /// # Errors
-/// Why the step cannot start (a message).
+/// [`StepError::Start`]: why the step cannot start.
 pub fn start(
     step: &StepSpec,
     engine: &mut Engine<'_>,
     now: SimTime,
-) -> Result<Box<dyn Step>, String> {
+) -> Result<Box<dyn Step>, StepError> {
     Ok(match &step.action {
         StepAction::Approach(a) => Box::new(Approach::start(a, engine, now)?),
         StepAction::Track(t) => Box::new(Track::start(t, engine, now)?),
@@ -265,7 +328,7 @@ impl Step for Track {
                     trajectory: self.trajectory.clone(),
                     t0: now,
                 };
-                engine.event(now, "tracking_started", Some(name), String::new());
+                engine.event(now, EventKind::TrackingStarted, Some(name), String::new());
             }
             return Tick::Running;
         }
@@ -406,7 +469,7 @@ impl Step for LegTrack {
         let Some(t0) = self.circle_t0 else {
             if self.positioned(&measured, engine.tuning.leg_start_tolerance_rad) {
                 self.circle_t0 = Some(now);
-                engine.event(now, "leg_circle_started", Some(name), String::new());
+                engine.event(now, EventKind::LegCircleStarted, Some(name), String::new());
             }
             return Tick::Running;
         };
@@ -429,7 +492,12 @@ impl Step for LegTrack {
             &near,
         ) {
             Ok(q) => engine.joint_target.legs[i] = q,
-            Err(e) => return Tick::Failed(format!("leg {} target unreachable: {e}", i + 1)),
+            Err(e) => {
+                return Tick::Failed(StepError::LegUnreachable {
+                    leg: i + 1,
+                    reason: e.to_string(),
+                })
+            }
         }
         if now.0 >= t0.0 + self.duration.0 {
             engine.joint_target = self.hold;
@@ -519,20 +587,18 @@ impl Settle {
             return Tick::Running;
         }
         match (self.search.clone(), self.searching) {
-            (None, _) => Tick::Failed("tag_lost: the tag is out of view".into()),
+            (None, _) => Tick::Failed(StepError::TagLost),
             (Some(sp), None) => {
-                engine.event(now, "tag_lost", Some(name), "searching".into());
+                engine.event(now, EventKind::TagLost, Some(name), "searching".into());
                 match start_search(engine, &sp, now) {
                     Ok(until) => {
                         self.searching = Some(until);
                         Tick::Running
                     }
-                    Err(e) => Tick::Failed(e),
+                    Err(e) => Tick::Failed(StepError::Search(e)),
                 }
             }
-            (Some(_), Some(until)) if now >= until => {
-                Tick::Failed("tag_lost: the search did not find the tag".into())
-            }
+            (Some(_), Some(until)) if now >= until => Tick::Failed(StepError::LostTagNotFound),
             _ => Tick::Running,
         }
     }
@@ -552,7 +618,7 @@ impl Step for Settle {
             return self.lost(engine, name, started, now);
         };
         if self.searching.take().is_some() {
-            engine.event(now, "tag_reacquired", Some(name), String::new());
+            engine.event(now, EventKind::TagReacquired, Some(name), String::new());
         }
         let drift = Vector2::new(est.rate.x, est.rate.y);
         engine.motion = drifting_hold(goal_pose(&est.error, self.targets.offset), drift, now);
@@ -589,7 +655,7 @@ impl Step for Search {
         if engine.tracked(now).is_some() {
             Tick::Done
         } else if now >= self.until {
-            Tick::Failed("tag_not_found: the search pattern ended".into())
+            Tick::Failed(StepError::TagNotFound)
         } else {
             Tick::Running
         }
@@ -691,14 +757,18 @@ impl Step for Pickup {
             }
             PickupPhase::Engage { confirm_by } => {
                 if engine.payload_held {
-                    engine.event(now, "captured", Some(name), "payload switch closed".into());
+                    engine.event(
+                        now,
+                        EventKind::Captured,
+                        Some(name),
+                        "payload switch closed".into(),
+                    );
                     self.phase = PickupPhase::Lift;
                     Tick::Running
                 } else if now >= confirm_by {
-                    Tick::Failed(format!(
-                        "capture_missed: the payload switch did not close within {} s of the lift",
-                        engine.tuning.capture_confirm_s
-                    ))
+                    Tick::Failed(StepError::CaptureMissed {
+                        confirm_s: engine.tuning.capture_confirm_s,
+                    })
                 } else {
                     Tick::Running
                 }
@@ -749,7 +819,7 @@ impl Step for Transport {
             return Tick::Running;
         }
         if !engine.payload_held {
-            return Tick::Failed("nothing to release: no target carried".into());
+            return Tick::Failed(StepError::NothingToRelease);
         }
         engine.release_payload = true;
         let in_shore = engine
@@ -761,7 +831,7 @@ impl Step for Transport {
         if in_shore {
             Tick::Done
         } else {
-            Tick::Failed("released outside the shore zone".into())
+            Tick::Failed(StepError::OutsideShore)
         }
     }
 

@@ -11,7 +11,7 @@ pub mod writer;
 pub use plot::{
     plot_effort, plot_errors, plot_joints, plot_top_view, PlotError, PlotFiles, PlotSize,
 };
-pub use record::{Event, Scene, TelemetryRow};
+pub use record::{Event, EventKind, Scene, TelemetryRow};
 pub use stats::{
     control_effort, settling_time_s, tracking_errors, tracking_stats, ErrorStats, StatsError,
     TrackingErrors, TrackingStats,

@@ -37,13 +37,87 @@ pub struct TelemetryRow {
     pub target_error_body: Option<[f64; 3]>,
 }
 
+/// What happened at an [`Event`]; written in snake case (`step_started`, ...).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKind {
+    /// A step started (detail: its kind).
+    StepStarted,
+    /// A step finished as asked.
+    StepDone,
+    /// A step failed (detail: why).
+    StepFailed,
+    /// A failed step is run again.
+    Retry,
+    /// The mission ended (detail: `success` or why not).
+    MissionEnd,
+    /// A track step's lead-in reached the path: scored tracking starts.
+    TrackingStarted,
+    /// A leg circle started.
+    LegCircleStarted,
+    /// The tag was lost while servoing; a search starts.
+    TagLost,
+    /// The lost tag was found again.
+    TagReacquired,
+    /// The payload switch closed: a target is held.
+    Captured,
+    /// An MPC solve ended without a solution; the fallback was used.
+    MpcFallback,
+    /// An MPC step failed; the velocity command went to zero.
+    MpcError,
+    /// The vehicle touched a wall or an obstacle (the simulator's truth).
+    Collision,
+    /// The vehicle touched a floating target (the simulator's truth).
+    TargetBumped,
+    /// A sensor stream went stale: the vehicle holds in its safe state.
+    FailsafeEntered,
+    /// The stale streams are back.
+    FailsafeCleared,
+}
+
+impl EventKind {
+    /// The kind as written in `events.jsonl`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::StepStarted => "step_started",
+            Self::StepDone => "step_done",
+            Self::StepFailed => "step_failed",
+            Self::Retry => "retry",
+            Self::MissionEnd => "mission_end",
+            Self::TrackingStarted => "tracking_started",
+            Self::LegCircleStarted => "leg_circle_started",
+            Self::TagLost => "tag_lost",
+            Self::TagReacquired => "tag_reacquired",
+            Self::Captured => "captured",
+            Self::MpcFallback => "mpc_fallback",
+            Self::MpcError => "mpc_error",
+            Self::Collision => "collision",
+            Self::TargetBumped => "target_bumped",
+            Self::FailsafeEntered => "failsafe_entered",
+            Self::FailsafeCleared => "failsafe_cleared",
+        }
+    }
+}
+
+impl std::fmt::Display for EventKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl PartialEq<&str> for EventKind {
+    fn eq(&self, other: &&str) -> bool {
+        self.as_str() == *other
+    }
+}
+
 /// A notable moment of a run, written as one JSON line.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Event {
     /// Simulated time, s.
     pub time_s: f64,
-    /// Short machine-readable kind, e.g. `step_started`, `collision`, `tag_lost`.
-    pub kind: String,
+    /// What happened.
+    pub kind: EventKind,
     /// The step it belongs to, if any.
     pub step: Option<String>,
     /// Human-readable detail.

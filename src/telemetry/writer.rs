@@ -121,12 +121,12 @@ pub enum WriteError {
 /// the last one before a crash is the one worth having.
 ///
 /// ```
-/// use quadboat::telemetry::{Event, RunRecorder};
+/// use quadboat::telemetry::{Event, EventKind, RunRecorder};
 /// let dir = tempfile::tempdir().unwrap();
 /// let mut rec = RunRecorder::create(dir.path()).unwrap();
 /// rec.event(Event {
 ///     time_s: 0.0,
-///     kind: "step_started".into(),
+///     kind: EventKind::StepStarted,
 ///     step: Some("hold".into()),
 ///     detail: String::new(),
 /// })
