@@ -1129,180 +1129,202 @@ impl MissionSpec {
 
     fn validate_action(&self, action: &StepAction) -> Result<(), RangeError> {
         match action {
-            StepAction::Approach(a) => {
-                match (&a.target, &a.point_m) {
-                    (Some(t), None) => {
-                        if !self.world.targets.iter().any(|x| &x.name == t) {
-                            let names: Vec<&str> =
-                                self.world.targets.iter().map(|x| x.name.as_str()).collect();
-                            return Err(RangeError::new(
-                                "approach.target",
-                                t,
-                                format!("a target of world.targets: one of {names:?}"),
-                            ));
-                        }
-                    }
-                    (None, Some(_)) => {}
-                    (target, _) => {
-                        return Err(RangeError::new(
-                            "approach",
-                            if target.is_some() {
-                                "both target and point_m"
-                            } else {
-                                "neither target nor point_m"
-                            },
-                            "exactly one of `target` or `point_m`",
-                        ))
-                    }
-                }
-                check_range("approach.standoff_m", a.standoff_m, 0.0, 100.0)?;
-                check_range("approach.speed_mps", a.speed_mps, 0.001, 2.0)?;
-                check_range("approach.tolerance_m", a.tolerance_m, 0.001, 10.0)?;
-                check_range(
-                    "approach.tolerance_deg",
-                    a.tolerance_rad.to_degrees(),
-                    0.01,
-                    180.0,
-                )
-            }
-            StepAction::Track(t) => {
-                check_range("track.speed_mps", t.speed_mps, 0.001, 2.0)?;
-                check_range("track.laps", t.laps, 0.01, 1000.0)?;
-                match &t.path {
-                    PathSpec::Circle { diameter_m, .. } => {
-                        check_range("track.path.circle.diameter_m", *diameter_m, 0.01, 1000.0)?
-                    }
-                    PathSpec::FigureEight {
-                        extent_x_m,
-                        extent_y_m,
-                        ..
-                    } => {
-                        check_range(
-                            "track.path.figure_eight.extent_x_m",
-                            *extent_x_m,
-                            0.01,
-                            1000.0,
-                        )?;
-                        check_range(
-                            "track.path.figure_eight.extent_y_m",
-                            *extent_y_m,
-                            0.01,
-                            1000.0,
-                        )?;
-                    }
-                    PathSpec::Waypoints { points_m } => {
-                        if points_m.len() < 2 {
-                            return Err(RangeError::new(
-                                "track.path.waypoints.points_m",
-                                points_m.len(),
-                                "at least two distinct points",
-                            ));
-                        }
-                    }
-                }
-                t.trajectory()
-                    .map(|_| ())
-                    .map_err(|e| RangeError::new("track.path", e, "a valid path"))
-            }
-            StepAction::Posture(p) => {
-                if p.mode.is_some() == p.constraints.is_some() {
+            StepAction::Approach(a) => self.validate_approach(a),
+            StepAction::Track(t) => self.validate_track(t),
+            StepAction::Posture(p) => self.validate_posture(p),
+            StepAction::LegTrack(l) => self.validate_leg_track(l),
+            StepAction::Teleop(t) => self.validate_teleop(t),
+            StepAction::Wait(w) => self.validate_wait(w),
+            StepAction::Settle(st) => self.validate_settle(st),
+            StepAction::Search(search) => self.validate_search(search),
+            StepAction::Pickup(p) => self.validate_pickup(p),
+            StepAction::Transport(t) => self.validate_transport(t),
+        }
+    }
+
+    fn validate_approach(&self, a: &ApproachSpec) -> Result<(), RangeError> {
+        match (&a.target, &a.point_m) {
+            (Some(t), None) => {
+                if !self.world.targets.iter().any(|x| &x.name == t) {
+                    let names: Vec<&str> =
+                        self.world.targets.iter().map(|x| x.name.as_str()).collect();
                     return Err(RangeError::new(
-                        "posture",
-                        if p.mode.is_some() {
-                            "both mode and constraints"
-                        } else {
-                            "neither mode nor constraints"
-                        },
-                        "exactly one of `mode` or `constraints`",
+                        "approach.target",
+                        t,
+                        format!("a target of world.targets: one of {names:?}"),
                     ));
                 }
-                if let Some(c) = p.constraints {
-                    if c.max_width_m.is_none()
-                        && c.max_body_top_m.is_none()
-                        && c.min_underside_m.is_none()
-                    {
-                        return Err(RangeError::new(
-                            "posture.constraints",
-                            "{}",
-                            "at least one of max_width_m, max_body_top_m, min_underside_m",
-                        ));
-                    }
-                    for (n, v) in [
-                        ("posture.constraints.max_width_m", c.max_width_m),
-                        ("posture.constraints.max_body_top_m", c.max_body_top_m),
-                        ("posture.constraints.min_underside_m", c.min_underside_m),
-                    ] {
-                        if let Some(v) = v {
-                            check_range(n, v, -1.0, 10.0)?;
-                        }
-                    }
-                }
-                check_range(
-                    "posture.tolerance_deg",
-                    p.tolerance_rad.to_degrees(),
-                    0.01,
-                    30.0,
-                )
             }
-            StepAction::LegTrack(l) => {
-                check_range("leg_track.leg", l.leg as f64, 1.0, 4.0)?;
-                check_range("leg_track.diameter_m", l.diameter_m, 0.001, 0.3)?;
-                check_range("leg_track.period_s", l.period_s, 1.0, 3600.0)?;
-                check_range("leg_track.laps", l.laps, 0.01, 100.0)
-            }
-            StepAction::Teleop(t) => {
-                if t.script.is_empty() {
-                    return Err(RangeError::new(
-                        "teleop.script",
-                        "[]",
-                        "at least one segment",
-                    ));
-                }
-                for (k, s) in t.script.iter().enumerate() {
-                    let f = |n: &str| format!("teleop.script[{k}].{n}");
-                    check_range(&f("duration_s"), s.duration_s, 0.001, 3600.0)?;
-                    check_range(&f("u_mps"), s.u_mps, -2.0, 2.0)?;
-                    check_range(&f("v_mps"), s.v_mps, -2.0, 2.0)?;
-                    check_range(&f("r_radps"), s.r_radps, -3.0, 3.0)?;
-                }
-                Ok(())
-            }
-            StepAction::Wait(w) => check_range("wait.duration_s", w.duration_s, 0.0, 86_400.0),
-            StepAction::Settle(st) => {
-                self.check_tagged_target("settle.target", &st.target)?;
-                check_range("settle.tolerance_m", st.tolerance_m, 0.001, 1.0)?;
-                check_range(
-                    "settle.tolerance_deg",
-                    st.tolerance_rad.to_degrees(),
-                    0.01,
-                    90.0,
-                )?;
-                check_range("settle.dwell_s", st.dwell_s, 0.0, 3600.0)?;
-                check_range("settle.smoothing_s", st.smoothing_s, 0.0, 60.0)?;
-                check_range("settle.exit_ratio", st.exit_ratio, 1.0, 10.0)?;
-                if let Some(search) = &st.search_when_lost {
-                    self.check_search(search, "settle.search_when_lost")?;
-                }
-                Ok(())
-            }
-            StepAction::Search(search) => self.check_search(search, "search"),
-            StepAction::Pickup(p) => {
-                self.check_tagged_target("pickup.target", &p.target)?;
-                check_range("pickup.capture_radius_m", p.capture_radius_m, 0.01, 1.0)?;
-                check_range("pickup.lowered_body_top_m", p.lowered_body_top_m, 0.0, 1.0)?;
-                check_range("pickup.advance_speed_mps", p.advance_speed_mps, 0.001, 1.0)
-            }
-            StepAction::Transport(t) => {
-                if self.world.shore.is_none() {
-                    return Err(RangeError::new(
-                        "transport",
-                        "no shore",
-                        "a `world.shore` zone to carry the target to",
-                    ));
-                }
-                check_range("transport.speed_mps", t.speed_mps, 0.001, 2.0)
+            (None, Some(_)) => {}
+            (target, _) => {
+                return Err(RangeError::new(
+                    "approach",
+                    if target.is_some() {
+                        "both target and point_m"
+                    } else {
+                        "neither target nor point_m"
+                    },
+                    "exactly one of `target` or `point_m`",
+                ))
             }
         }
+        check_range("approach.standoff_m", a.standoff_m, 0.0, 100.0)?;
+        check_range("approach.speed_mps", a.speed_mps, 0.001, 2.0)?;
+        check_range("approach.tolerance_m", a.tolerance_m, 0.001, 10.0)?;
+        check_range(
+            "approach.tolerance_deg",
+            a.tolerance_rad.to_degrees(),
+            0.01,
+            180.0,
+        )
+    }
+
+    fn validate_track(&self, t: &TrackSpec) -> Result<(), RangeError> {
+        check_range("track.speed_mps", t.speed_mps, 0.001, 2.0)?;
+        check_range("track.laps", t.laps, 0.01, 1000.0)?;
+        match &t.path {
+            PathSpec::Circle { diameter_m, .. } => {
+                check_range("track.path.circle.diameter_m", *diameter_m, 0.01, 1000.0)?
+            }
+            PathSpec::FigureEight {
+                extent_x_m,
+                extent_y_m,
+                ..
+            } => {
+                check_range(
+                    "track.path.figure_eight.extent_x_m",
+                    *extent_x_m,
+                    0.01,
+                    1000.0,
+                )?;
+                check_range(
+                    "track.path.figure_eight.extent_y_m",
+                    *extent_y_m,
+                    0.01,
+                    1000.0,
+                )?;
+            }
+            PathSpec::Waypoints { points_m } => {
+                if points_m.len() < 2 {
+                    return Err(RangeError::new(
+                        "track.path.waypoints.points_m",
+                        points_m.len(),
+                        "at least two distinct points",
+                    ));
+                }
+            }
+        }
+        t.trajectory()
+            .map(|_| ())
+            .map_err(|e| RangeError::new("track.path", e, "a valid path"))
+    }
+
+    fn validate_posture(&self, p: &PostureSpec) -> Result<(), RangeError> {
+        if p.mode.is_some() == p.constraints.is_some() {
+            return Err(RangeError::new(
+                "posture",
+                if p.mode.is_some() {
+                    "both mode and constraints"
+                } else {
+                    "neither mode nor constraints"
+                },
+                "exactly one of `mode` or `constraints`",
+            ));
+        }
+        if let Some(c) = p.constraints {
+            if c.max_width_m.is_none() && c.max_body_top_m.is_none() && c.min_underside_m.is_none()
+            {
+                return Err(RangeError::new(
+                    "posture.constraints",
+                    "{}",
+                    "at least one of max_width_m, max_body_top_m, min_underside_m",
+                ));
+            }
+            for (n, v) in [
+                ("posture.constraints.max_width_m", c.max_width_m),
+                ("posture.constraints.max_body_top_m", c.max_body_top_m),
+                ("posture.constraints.min_underside_m", c.min_underside_m),
+            ] {
+                if let Some(v) = v {
+                    check_range(n, v, -1.0, 10.0)?;
+                }
+            }
+        }
+        check_range(
+            "posture.tolerance_deg",
+            p.tolerance_rad.to_degrees(),
+            0.01,
+            30.0,
+        )
+    }
+
+    fn validate_leg_track(&self, l: &LegTrackSpec) -> Result<(), RangeError> {
+        check_range("leg_track.leg", l.leg as f64, 1.0, 4.0)?;
+        check_range("leg_track.diameter_m", l.diameter_m, 0.001, 0.3)?;
+        check_range("leg_track.period_s", l.period_s, 1.0, 3600.0)?;
+        check_range("leg_track.laps", l.laps, 0.01, 100.0)
+    }
+
+    fn validate_teleop(&self, t: &TeleopSpec) -> Result<(), RangeError> {
+        if t.script.is_empty() {
+            return Err(RangeError::new(
+                "teleop.script",
+                "[]",
+                "at least one segment",
+            ));
+        }
+        for (k, s) in t.script.iter().enumerate() {
+            let f = |n: &str| format!("teleop.script[{k}].{n}");
+            check_range(&f("duration_s"), s.duration_s, 0.001, 3600.0)?;
+            check_range(&f("u_mps"), s.u_mps, -2.0, 2.0)?;
+            check_range(&f("v_mps"), s.v_mps, -2.0, 2.0)?;
+            check_range(&f("r_radps"), s.r_radps, -3.0, 3.0)?;
+        }
+        Ok(())
+    }
+
+    fn validate_wait(&self, w: &WaitSpec) -> Result<(), RangeError> {
+        check_range("wait.duration_s", w.duration_s, 0.0, 86_400.0)
+    }
+
+    fn validate_settle(&self, st: &SettleSpec) -> Result<(), RangeError> {
+        self.check_tagged_target("settle.target", &st.target)?;
+        check_range("settle.tolerance_m", st.tolerance_m, 0.001, 1.0)?;
+        check_range(
+            "settle.tolerance_deg",
+            st.tolerance_rad.to_degrees(),
+            0.01,
+            90.0,
+        )?;
+        check_range("settle.dwell_s", st.dwell_s, 0.0, 3600.0)?;
+        check_range("settle.smoothing_s", st.smoothing_s, 0.0, 60.0)?;
+        check_range("settle.exit_ratio", st.exit_ratio, 1.0, 10.0)?;
+        if let Some(search) = &st.search_when_lost {
+            self.check_search(search, "settle.search_when_lost")?;
+        }
+        Ok(())
+    }
+
+    fn validate_search(&self, search: &SearchSpec) -> Result<(), RangeError> {
+        self.check_search(search, "search")
+    }
+
+    fn validate_pickup(&self, p: &PickupSpec) -> Result<(), RangeError> {
+        self.check_tagged_target("pickup.target", &p.target)?;
+        check_range("pickup.capture_radius_m", p.capture_radius_m, 0.01, 1.0)?;
+        check_range("pickup.lowered_body_top_m", p.lowered_body_top_m, 0.0, 1.0)?;
+        check_range("pickup.advance_speed_mps", p.advance_speed_mps, 0.001, 1.0)
+    }
+
+    fn validate_transport(&self, t: &TransportSpec) -> Result<(), RangeError> {
+        if self.world.shore.is_none() {
+            return Err(RangeError::new(
+                "transport",
+                "no shore",
+                "a `world.shore` zone to carry the target to",
+            ));
+        }
+        check_range("transport.speed_mps", t.speed_mps, 0.001, 2.0)
     }
 
     fn check_tagged_target(&self, field: &str, name: &str) -> Result<(), RangeError> {
