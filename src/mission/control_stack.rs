@@ -49,6 +49,22 @@ pub enum MpcNote {
     Error(String),
 }
 
+/// What the control stack works from in one tick: the demand and the engine's estimates.
+pub struct ControlInput<'a> {
+    /// What the movement controller is asked to do.
+    pub demand: &'a VelocityDemand,
+    /// The estimated pose.
+    pub pose: &'a Pose2,
+    /// The estimated body velocity.
+    pub twist: &'a Twist2,
+    /// The joint encoders.
+    pub encoders: &'a Posture,
+    /// Where the joints should go.
+    pub joint_target: &'a Posture,
+    /// The vehicle.
+    pub vehicle: &'a VehicleParams,
+}
+
 /// The controllers (module docs).
 pub struct ControlStack {
     mpc: Mpc,
@@ -155,33 +171,26 @@ impl ControlStack {
     }
 
     /// One control tick: the commands for the actuators. `horizon` gives the reference
-    /// points from now (called only when the MPC runs); `pose` and `twist` are the estimates;
-    /// `encoders` the joint readings; `joint_target` where the joints should go.
-    #[allow(clippy::too_many_arguments)]
+    /// points from now (called only when the MPC runs).
     pub fn tick(
         &mut self,
         now: SimTime,
-        demand: &VelocityDemand,
+        input: &ControlInput<'_>,
         horizon: impl FnOnce(usize) -> Vec<RefPoint>,
-        pose: &Pose2,
-        twist: &Twist2,
-        encoders: &Posture,
-        joint_target: &Posture,
-        vehicle: &VehicleParams,
     ) -> (Commands, Option<MpcNote>) {
-        let note = match demand {
+        let note = match input.demand {
             VelocityDemand::Direct(v) => {
                 self.v_cmd = *v;
                 None
             }
             VelocityDemand::Reference if self.mpc_due(now) => {
                 self.next_mpc = self.next_mpc.after(self.mpc_period);
-                self.mpc_step(pose, horizon(self.mpc.settings().horizon_steps + 1))
+                self.mpc_step(input.pose, horizon(self.mpc.settings().horizon_steps + 1))
             }
             VelocityDemand::Reference => None,
         };
-        let wrench = self.velocity.update(&self.v_cmd, twist, self.dt_s);
-        self.update_allocator(encoders, vehicle);
+        let wrench = self.velocity.update(&self.v_cmd, input.twist, self.dt_s);
+        self.update_allocator(input.encoders, input.vehicle);
         let thrust = match self.allocator.min_peak(&wrench) {
             Ok(a) => a.thrust_n,
             Err(_) => {
@@ -190,8 +199,8 @@ impl ControlStack {
             }
         };
         self.thrust_n = thrust;
-        self.duty_pct = thrust.map(|f| duty_from_thrust(&vehicle.thruster, f));
-        let joint_rates = self.joint_rates(encoders, joint_target);
+        self.duty_pct = thrust.map(|f| duty_from_thrust(&input.vehicle.thruster, f));
+        let joint_rates = self.joint_rates(input.encoders, input.joint_target);
         let commands = Commands {
             thrusters: ThrusterCommand::DutyPct(self.duty_pct),
             joint_rates,

@@ -19,7 +19,9 @@
 
 use crate::config::ConfigError;
 use crate::control::mpc::MpcError;
-use crate::mission::control_stack::{ControlFaults, ControlStack, MpcNote, VelocityDemand};
+use crate::mission::control_stack::{
+    ControlFaults, ControlInput, ControlStack, MpcNote, VelocityDemand,
+};
 use crate::mission::engine::Engine;
 use crate::mission::failsafe::{Failsafes, Verdict};
 use crate::mission::motion::Motion;
@@ -472,16 +474,18 @@ impl<P: Plant> Run<'_, P> {
         let ts = self.control.mpc().settings().ts_s;
         let motion = &e.motion;
         let now = self.now;
-        let (commands, note) = self.control.tick(
-            now,
-            &demand,
-            |n| motion.horizon(now, ts, n, &pose),
-            &pose,
-            &e.filter.twist(),
-            &e.encoders,
-            &e.joint_target,
-            e.vehicle,
-        );
+        let twist = e.filter.twist();
+        let input = ControlInput {
+            demand: &demand,
+            pose: &pose,
+            twist: &twist,
+            encoders: &e.encoders,
+            joint_target: &e.joint_target,
+            vehicle: e.vehicle,
+        };
+        let (commands, note) = self
+            .control
+            .tick(now, &input, |n| motion.horizon(now, ts, n, &pose));
         let name = self.spec.steps[self.step_index].name.as_str();
         match note {
             Some(MpcNote::Fallback(status)) => {
