@@ -7,7 +7,7 @@ use quadboat::mission::spec::MissionSpec;
 use quadboat::model::SimTime;
 use quadboat::perception::pipeline::PerceptionMode;
 use quadboat::plant::faults::{FaultKind, FaultSpec, Stream};
-use quadboat::plant::{Commands, ContactTruth, Plant, PlantError, Sensors, Truth};
+use quadboat::plant::{Commands, Plant, PlantError, Sensors, Truth, TruthEvent};
 use quadboat::sim::scenario::{build, run_mission};
 use std::path::Path;
 
@@ -43,7 +43,7 @@ impl<P: Plant> Plant for NoTruth<P> {
     fn truth(&self) -> Option<Truth> {
         None
     }
-    fn contacts_since(&self, _seen: usize) -> Vec<ContactTruth> {
+    fn truth_events_since(&self, _seen: usize) -> Vec<TruthEvent> {
         Vec::new()
     }
 }
@@ -74,13 +74,21 @@ fn a_mission_runs_to_the_same_decisions_on_a_plant_without_truth() {
         // Without truth the pose column falls back to the estimate.
         assert_eq!(a.pose, a.pose_estimate);
     }
+    // The same decisions' events; the truth run adds what only the simulator knows.
+    let truth_only = ["collision", "target_bumped", "capture_judged"];
     let kinds = |o: &RunOutput| -> Vec<(String, String)> {
         o.events
             .iter()
+            .filter(|e| !truth_only.contains(&e.kind.as_str()))
             .map(|e| (e.kind.as_str().to_string(), format!("{:.2}", e.time_s)))
             .collect()
     };
     assert_eq!(kinds(&blind), kinds(&with_truth));
+    assert!(with_truth.events.iter().any(|e| e.kind == "capture_judged"));
+    assert!(blind
+        .events
+        .iter()
+        .all(|e| !truth_only.contains(&e.kind.as_str())));
     assert!(blind.events.iter().any(|e| e.kind == "captured"));
     // The truth run's telemetry does differ from its estimates (it is truth).
     assert!(with_truth.rows.iter().any(|r| r.pose != r.pose_estimate));

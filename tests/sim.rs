@@ -6,7 +6,7 @@ use nalgebra::{Vector2, Vector3};
 use quadboat::control::allocation::{Allocator, AllocatorSettings, ThrusterLayout};
 use quadboat::control::kinematics::{ik_leg, posture_figures, symmetric_posture};
 use quadboat::model::{LegJoints, Pose2, Posture, SimTime, VehicleParams};
-use quadboat::plant::{Commands, Plant, ThrusterCommand};
+use quadboat::plant::{Commands, Plant, ThrusterCommand, TruthEvent};
 use quadboat::sim::environment::CurrentParams;
 use quadboat::sim::plant::{SimParams, SimPlant};
 use quadboat::sim::world::{
@@ -408,7 +408,7 @@ fn joint_pids_drive_the_servos_to_an_ik_posture() {
 /// encoders (0.2 s time constant), reading the payload switch on the way.
 fn lower_and_lift(sim: &mut SimPlant, target: &Posture, back: &Posture) -> Vec<bool> {
     let mut switch = Vec::new();
-    let mut t = 0.0;
+    let mut t = sim.time().as_secs_f64();
     for goal in [target, back] {
         for _ in 0..300 {
             t += 0.02;
@@ -432,6 +432,17 @@ fn lower_and_lift(sim: &mut SimPlant, target: &Posture, back: &Posture) -> Vec<b
         }
     }
     switch
+}
+
+/// The captures the simulator judged: (held, distance rounded to the millimetre).
+fn capture_judgements(sim: &SimPlant) -> Vec<(bool, f64)> {
+    sim.truth_events_since(0)
+        .into_iter()
+        .filter_map(|e| match e {
+            TruthEvent::Capture(c) => Some((c.held, (c.miss_m * 1000.0).round() / 1000.0)),
+            TruthEvent::Contact(_) => None,
+        })
+        .collect()
 }
 
 #[test]
@@ -478,11 +489,15 @@ fn a_lowered_body_takes_hold_of_a_target_under_it_and_lets_go_on_command() {
     });
     assert_eq!(sim.carried_target(), None);
     assert!(!sim.sense().payload_held.unwrap().value);
-    // 0.3 m off: the body comes down beside it, and nothing is held.
+    assert_eq!(capture_judgements(&sim), vec![(true, 0.05)]);
+    // 0.3 m off: the body comes down beside it, and nothing is held; the capture is judged
+    // once per lowering (not again at each step of the rise).
     let mut sim = target_at(0.3);
-    assert!(lower_and_lift(&mut sim, &lowered, &start)
-        .iter()
-        .all(|&b| !b));
+    for _ in 0..2 {
+        let switch = lower_and_lift(&mut sim, &lowered, &start);
+        assert!(switch.iter().all(|&b| !b));
+    }
+    assert_eq!(capture_judgements(&sim), vec![(false, 0.3), (false, 0.3)]);
     // Lowering too little (body top 0.40 m) catches nothing either, even right over it.
     let half = solve_posture(
         &vehicle,

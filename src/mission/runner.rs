@@ -30,7 +30,9 @@ use crate::mission::steps::{self, SettleTargets, Step, StepError, Tick};
 use crate::model::{Period, Pose2, Posture, SimTime, VehicleParams};
 use crate::perception::pipeline::{body_error, FrameResult, VisionStats};
 use crate::plant::faults::Stream;
-use crate::plant::{BodyPart, Commands, ContactWith, Plant};
+use crate::plant::{
+    BodyPart, CaptureTruth, Commands, ContactTruth, ContactWith, Plant, TruthEvent,
+};
 use crate::telemetry::{Event, EventKind, Scene, TelemetryRow};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
@@ -299,7 +301,7 @@ struct Run<'a, P> {
     records: Vec<StepRecord>,
     rows: Vec<TelemetryRow>,
     settle: Vec<(String, SettleMetrics)>,
-    /// Contacts of the truth channel already turned into events.
+    /// Events of the truth channel already turned into run events.
     contacts_seen: usize,
     /// Bump sensors that closed this tick.
     bumps: Vec<BodyPart>,
@@ -557,30 +559,17 @@ impl<P: Plant> Run<'_, P> {
         self.contact_events();
     }
 
-    /// The truth channel's new contacts, as events for the report.
+    /// The truth channel's new events (contacts, captures judged), as events for the report.
     fn contact_events(&mut self) {
-        let contacts = self.plant.contacts_since(self.contacts_seen);
-        self.contacts_seen += contacts.len();
+        let events = self.plant.truth_events_since(self.contacts_seen);
+        self.contacts_seen += events.len();
         let step = self.spec.steps[self.step_index].name.clone();
-        for c in contacts {
-            let what = match c.with {
-                ContactWith::Wall => "the pool wall".to_string(),
-                ContactWith::Obstacle(i) => format!("obstacle {i}"),
-                ContactWith::Target(i) => format!("target {i}"),
+        for event in events {
+            let (kind, detail) = match event {
+                TruthEvent::Contact(c) => contact_event(&c),
+                TruthEvent::Capture(c) => capture_event(&c),
             };
-            // Bumping a floating target is recorded, not fatal (the simulated target keeps
-            // its drift: the hull does not push it).
-            let kind = if matches!(c.with, ContactWith::Target(_)) {
-                EventKind::TargetBumped
-            } else {
-                EventKind::Collision
-            };
-            self.engine.event(
-                self.now,
-                kind,
-                Some(&step),
-                format!("{:?} hit {what}", c.part),
-            );
+            self.engine.event(self.now, kind, Some(&step), detail);
         }
     }
 
@@ -740,6 +729,37 @@ impl<P: Plant> Run<'_, P> {
             vision,
         }
     }
+}
+
+/// A contact of the truth channel as an event.
+fn contact_event(c: &ContactTruth) -> (EventKind, String) {
+    let what = match c.with {
+        ContactWith::Wall => "the pool wall".to_string(),
+        ContactWith::Obstacle(i) => format!("obstacle {i}"),
+        ContactWith::Target(i) => format!("target {i}"),
+    };
+    // Bumping a floating target is recorded, not fatal (the simulated target keeps its drift:
+    // the hull does not push it).
+    let kind = if matches!(c.with, ContactWith::Target(_)) {
+        EventKind::TargetBumped
+    } else {
+        EventKind::Collision
+    };
+    (kind, format!("{:?} hit {what}", c.part))
+}
+
+/// A capture judged by the simulator as an event.
+fn capture_event(c: &CaptureTruth) -> (EventKind, String) {
+    let detail = match c.target {
+        Some(i) => format!(
+            "target {i} {} at {:.3} m from the body centre (capture radius {} m)",
+            if c.held { "held" } else { "missed" },
+            c.miss_m,
+            c.radius_m
+        ),
+        None => "no free target to take hold of".to_string(),
+    };
+    (EventKind::CaptureJudged, detail)
 }
 
 /// Settling metrics from the rows of a settle step.

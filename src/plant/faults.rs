@@ -11,8 +11,8 @@
 use crate::config::{check_range, RangeError, Validate};
 use crate::model::{LegJoints, Pose2, Posture, SimTime};
 use crate::plant::{
-    CameraFrame, CameraObservation, Commands, ContactTruth, Plant, PlantError, Sensors, Stamped,
-    StoredFrame, Truth,
+    CameraFrame, CameraObservation, Commands, Plant, PlantError, Sensors, Stamped, StoredFrame,
+    Truth, TruthEvent,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -379,8 +379,8 @@ impl<P: Plant> Plant for FaultyPlant<P> {
         self.inner.truth()
     }
 
-    fn contacts_since(&self, seen: usize) -> Vec<ContactTruth> {
-        self.inner.contacts_since(seen)
+    fn truth_events_since(&self, seen: usize) -> Vec<TruthEvent> {
+        self.inner.truth_events_since(seen)
     }
 }
 

@@ -237,8 +237,8 @@ pub struct Truth {
     pub thrust_n: [f64; 4],
     /// Every target, in the scenario's order.
     pub targets: Vec<TargetTruth>,
-    /// How many contacts have begun so far (see [`Plant::contacts_since`]).
-    pub contacts: usize,
+    /// How many truth events have happened so far (see [`Plant::truth_events_since`]).
+    pub events: usize,
 }
 
 /// A target's true state.
@@ -274,6 +274,31 @@ pub struct ContactTruth {
     pub with: ContactWith,
 }
 
+/// A capture judged by the simulator: where the nearest free target was when the lowered
+/// body started lifting, and whether it was taken.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CaptureTruth {
+    /// When it was judged.
+    pub time: SimTime,
+    /// The nearest free target, if there was one.
+    pub target: Option<usize>,
+    /// Its distance from the body centre, m (infinite without a target).
+    pub miss_m: f64,
+    /// The capture radius it was judged against, m.
+    pub radius_m: f64,
+    /// It was taken.
+    pub held: bool,
+}
+
+/// Something the simulator's truth records, in order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TruthEvent {
+    /// A contact began.
+    Contact(ContactTruth),
+    /// A capture was judged.
+    Capture(CaptureTruth),
+}
+
 /// A vehicle body: simulated or real.
 pub trait Plant {
     /// The plant's current time.
@@ -300,8 +325,9 @@ pub trait Plant {
         None
     }
 
-    /// The contacts that began after the first `seen` (truth; empty for a real vehicle).
-    fn contacts_since(&self, _seen: usize) -> Vec<ContactTruth> {
+    /// The truth events after the first `seen` (contacts begun, captures judged; empty for a
+    /// real vehicle).
+    fn truth_events_since(&self, _seen: usize) -> Vec<TruthEvent> {
         Vec::new()
     }
 }

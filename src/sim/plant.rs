@@ -21,8 +21,8 @@ use crate::model::{Period, Pose2, Posture, SimTime, Twist2, VehicleParams};
 use crate::perception::pipeline::{CameraSpec, PerceptionSpec};
 use crate::perception::render::TagInstance;
 use crate::plant::{
-    BodyPart, Commands, ContactTruth, ContactWith, Plant, PlantError, Sensors, Stamped,
-    TargetTruth, ThrusterCommand, Truth,
+    BodyPart, CaptureTruth, Commands, ContactTruth, ContactWith, Plant, PlantError, Sensors,
+    Stamped, TargetTruth, ThrusterCommand, Truth, TruthEvent,
 };
 use crate::sim::actuators::{JointServos, ThrusterBank};
 use crate::sim::camera::{RecordedFrame, SimCamera, T_target_tag};
@@ -217,16 +217,30 @@ pub struct SimPlant {
     capture: CaptureState,
     /// Collisions already reported by the bump sensors.
     bumps_reported: usize,
+    /// Contacts begun and captures judged, for the truth channel.
+    truth_events: Vec<TruthEvent>,
 }
 
 /// The capture mechanism's state (see [`CaptureParams`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct CaptureState {
     params: CaptureParams,
-    /// The body top at the last layout rebuild, m.
+    /// The body top at the last layout rebuild (the lowest since it last rose), m.
     body_top_m: f64,
-    /// The body came down low enough and has not risen since.
-    lowered: bool,
+    /// Where the body is in a lowering.
+    phase: CapturePhase,
+}
+
+/// The phases of one lowering: a capture is judged once, when a lowered body starts rising,
+/// and again only after the body has been up and come down again.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum CapturePhase {
+    /// Above the capture height.
+    Up,
+    /// Down at the capture height, not yet rising.
+    Lowered,
+    /// Rising from the capture height: judged.
+    Judged,
 }
 
 /// The first-order wave force is refreshed at this period and held in between (evaluated at
@@ -298,9 +312,11 @@ impl SimPlant {
             capture: CaptureState {
                 params: sim.capture,
                 body_top_m: footprint.body_top_m,
-                lowered: false,
+                phase: CapturePhase::Up,
             },
+
             bumps_reported: 0,
+            truth_events: Vec::new(),
             dynamics: Dynamics::new(vehicle.hydro.clone(), vehicle.mass_kg),
             environment: Environment::new(sim.environment, stream_seed(seed, 1)),
             world: World::new(sim.world),
@@ -478,27 +494,39 @@ impl SimPlant {
     fn capture_after_posture_change(&mut self, body_top_m: f64) {
         let c = &mut self.capture;
         let rising = body_top_m > c.body_top_m + CAPTURE_RISE_M;
-        if body_top_m <= c.params.max_body_top_m {
-            c.lowered = true;
-        }
         if rising || body_top_m < c.body_top_m {
             c.body_top_m = body_top_m;
         }
-        if !(rising && c.lowered) {
-            return;
-        }
-        c.lowered = false;
-        if self.carried.is_some() {
+        let low = body_top_m <= c.params.max_body_top_m;
+        let before = c.phase;
+        c.phase = match (before, low, rising) {
+            (_, false, _) => CapturePhase::Up,
+            (CapturePhase::Up, true, _) => CapturePhase::Lowered,
+            (CapturePhase::Lowered, true, true) => CapturePhase::Judged,
+            (phase, true, _) => phase,
+        };
+        let judge = before == CapturePhase::Lowered && c.phase == CapturePhase::Judged;
+        if !judge || self.carried.is_some() {
             return;
         }
         let centre = self.state.pose.position();
         let radius = c.params.radius_m;
-        let caught = self.world.targets().iter().position(|t| {
-            !t.carried && !t.delivered && (t.pose.position() - centre).norm() <= radius
-        });
-        if let Some(i) = caught {
-            self.attach_target(i);
-        }
+        let nearest = self
+            .world
+            .targets()
+            .iter()
+            .enumerate()
+            .filter(|(_, t)| !t.carried && !t.delivered)
+            .map(|(i, t)| (i, (t.pose.position() - centre).norm()))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        let held = nearest.is_some_and(|(i, miss)| miss <= radius && self.attach_target(i));
+        self.truth_events.push(TruthEvent::Capture(CaptureTruth {
+            time: self.time,
+            target: nearest.map(|n| n.0),
+            miss_m: nearest.map_or(f64::INFINITY, |n| n.1),
+            radius_m: radius,
+            held,
+        }));
     }
 
     /// What the joint encoders read now (no pose fix is drawn).
@@ -582,6 +610,15 @@ impl SimPlant {
                     time: self.time,
                     collision: *c,
                 });
+                self.truth_events.push(TruthEvent::Contact(ContactTruth {
+                    time: self.time,
+                    part: body_part(c.part),
+                    with: match c.contact {
+                        Contact::PoolWall => ContactWith::Wall,
+                        Contact::Obstacle(i) => ContactWith::Obstacle(i),
+                        Contact::Target(i) => ContactWith::Target(i),
+                    },
+                }));
             }
         }
         self.active_contacts = contacts;
@@ -674,25 +711,12 @@ impl Plant for SimPlant {
                     delivered: t.delivered,
                 })
                 .collect(),
-            contacts: self.collisions.len(),
+            events: self.truth_events.len(),
         })
     }
 
-    fn contacts_since(&self, seen: usize) -> Vec<ContactTruth> {
-        self.collisions
-            .get(seen..)
-            .unwrap_or_default()
-            .iter()
-            .map(|c| ContactTruth {
-                time: c.time,
-                part: body_part(c.collision.part),
-                with: match c.collision.contact {
-                    Contact::PoolWall => ContactWith::Wall,
-                    Contact::Obstacle(i) => ContactWith::Obstacle(i),
-                    Contact::Target(i) => ContactWith::Target(i),
-                },
-            })
-            .collect()
+    fn truth_events_since(&self, seen: usize) -> Vec<TruthEvent> {
+        self.truth_events.get(seen..).unwrap_or_default().to_vec()
     }
 }
 

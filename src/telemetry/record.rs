@@ -69,6 +69,9 @@ pub enum EventKind {
     Collision,
     /// The vehicle touched a floating target (the simulator's truth).
     TargetBumped,
+    /// The simulator judged a capture: the nearest target's distance and whether it was
+    /// taken (the simulator's truth).
+    CaptureJudged,
     /// A sensor stream went stale: the vehicle holds in its safe state.
     FailsafeEntered,
     /// The stale streams are back.
@@ -93,6 +96,7 @@ impl EventKind {
             Self::MpcError => "mpc_error",
             Self::Collision => "collision",
             Self::TargetBumped => "target_bumped",
+            Self::CaptureJudged => "capture_judged",
             Self::FailsafeEntered => "failsafe_entered",
             Self::FailsafeCleared => "failsafe_cleared",
         }
