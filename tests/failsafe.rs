@@ -114,8 +114,8 @@ fn fault(stream: Stream, fault: FaultKind, duration_s: f64) -> FaultSpec {
     }
 }
 
-/// The vehicle was in its safe state between the failsafe's events: thrusters at the neutral
-/// duty cycle.
+/// The vehicle was in its safe state between the failsafe's events: the neutral duty cycle
+/// commanded, and no thrust produced by the end.
 fn held_safe_between(out: &RunOutput, from_s: f64, to_s: f64) {
     let neutral = quadboat::model::VehicleParams::default()
         .thruster
@@ -127,8 +127,18 @@ fn held_safe_between(out: &RunOutput, from_s: f64, to_s: f64) {
         .filter(|r| r.time_s >= from_s && r.time_s < to_s)
         .collect();
     assert!(!held.is_empty());
-    for r in held {
+    for r in &held {
         assert_eq!(r.duty_pct, [neutral; 4], "at {} s", r.time_s);
+    }
+    // What the thrusters really produce (the simulator's truth) has died away by the end of
+    // the hold, past their 0.15 s lag.
+    for r in held.iter().filter(|r| r.time_s >= to_s - 0.5) {
+        assert!(
+            r.thrust_n.iter().all(|f| f.abs() < 0.05),
+            "at {} s: {:?}",
+            r.time_s,
+            r.thrust_n
+        );
     }
 }
 

@@ -106,7 +106,7 @@ impl ControlStack {
         };
         Ok(Self {
             mpc: Mpc::new(control.mpc.clone())?,
-            mpc_period: Period(SimTime::from_secs_f64(control.mpc.ts_s).0.max(1)),
+            mpc_period: crate::mission::steps::secs(control.mpc.ts_s),
             next_mpc: SimTime::ZERO,
             velocity: VelocityController::new(
                 &vehicle.hydro,

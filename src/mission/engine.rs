@@ -7,7 +7,7 @@
 
 use crate::control::velocity::PoseFilter;
 use crate::mission::motion::Motion;
-use crate::mission::spec::{MissionSpec, TuningSpec};
+use crate::mission::spec::MissionSpec;
 use crate::model::{Pose2, Posture, SimTime, VehicleParams};
 use crate::perception::estimator::TargetEstimate;
 use crate::perception::pipeline::{FilterFrame, Pipeline, TrackedTag, VisionStats};
@@ -20,8 +20,6 @@ pub struct Engine<'a> {
     pub spec: &'a MissionSpec,
     /// The vehicle.
     pub vehicle: &'a VehicleParams,
-    /// The steps' tuning numbers.
-    pub tuning: &'a TuningSpec,
     /// The pose filter over the pose fixes.
     pub filter: PoseFilter,
     /// The mission's start pose: the estimate until the first fix arrives.
@@ -59,7 +57,6 @@ impl<'a> Engine<'a> {
         Self {
             spec,
             vehicle,
-            tuning: &spec.tuning,
             filter: PoseFilter::for_fix_rate(spec.localization.rate_hz),
             start_pose,
             start_posture,

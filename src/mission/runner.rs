@@ -244,7 +244,7 @@ pub fn run<P: Plant>(
         records: spec.steps.iter().map(StepRecord::new).collect(),
         rows: Vec::new(),
         settle: Vec::new(),
-        contacts_seen: 0,
+        truth_events_seen: 0,
         bumps: Vec::new(),
         streaming: false,
         step_index: 0,
@@ -302,7 +302,7 @@ struct Run<'a, P> {
     rows: Vec<TelemetryRow>,
     settle: Vec<(String, SettleMetrics)>,
     /// Events of the truth channel already turned into run events.
-    contacts_seen: usize,
+    truth_events_seen: usize,
     /// Bump sensors that closed this tick.
     bumps: Vec<BodyPart>,
     streaming: bool,
@@ -418,14 +418,24 @@ impl<P: Plant> Run<'_, P> {
             return (Tick::Running, false);
         };
         let name = &self.spec.steps[self.step_index].name;
-        let mut needed = vec![Stream::PoseFix, Stream::Joints];
-        if current.step.uses_camera() && self.streaming {
-            needed.push(Stream::Camera);
+        // Every step relies on the pose fix and the encoders; some on the camera or the switch.
+        let mut needed = [
+            Stream::PoseFix,
+            Stream::Joints,
+            Stream::Camera,
+            Stream::Payload,
+        ];
+        let mut count = 2;
+        for (stream, used) in [
+            (Stream::Camera, current.step.uses_camera() && self.streaming),
+            (Stream::Payload, current.step.uses_payload()),
+        ] {
+            if used {
+                needed[count] = stream;
+                count += 1;
+            }
         }
-        if current.step.uses_payload() {
-            needed.push(Stream::Payload);
-        }
-        match self.failsafes.check(now, &needed) {
+        match self.failsafes.check(now, &needed[..count]) {
             Verdict::Clear => {}
             Verdict::Cleared { after_s } => self.engine.event(
                 now,
@@ -556,13 +566,13 @@ impl<P: Plant> Run<'_, P> {
             });
         }
         self.rows.push(row);
-        self.contact_events();
+        self.truth_events();
     }
 
     /// The truth channel's new events (contacts, captures judged), as events for the report.
-    fn contact_events(&mut self) {
-        let events = self.plant.truth_events_since(self.contacts_seen);
-        self.contacts_seen += events.len();
+    fn truth_events(&mut self) {
+        let events = self.plant.truth_events_since(self.truth_events_seen);
+        self.truth_events_seen += events.len();
         let step = self.spec.steps[self.step_index].name.clone();
         for event in events {
             let (kind, detail) = match event {

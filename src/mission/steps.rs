@@ -248,7 +248,7 @@ impl Approach {
             pose.position()
         };
         let goal = Pose2::new(stop.x, stop.y, wrap_angle(yaw));
-        let turn = engine.tuning.turn_rate_radps;
+        let turn = engine.spec.tuning.turn_rate_radps;
         let arrive = move_to(engine, goal, a.speed_mps, turn, now)?;
         Ok(Self {
             goal,
@@ -287,7 +287,7 @@ impl Track {
         let duration = secs(t.duration_s().map_err(|e| e.to_string())?);
         let start = trajectory.sample(0.0).pose;
         let lead_in = if t.approach_start {
-            let tuning = engine.tuning;
+            let tuning = &engine.spec.tuning;
             let mv = LinearMove::new(
                 engine.pose(),
                 start,
@@ -318,7 +318,7 @@ impl Step for Track {
     fn tick(&mut self, engine: &mut Engine<'_>, name: &str, _: SimTime, now: SimTime) -> Tick {
         if let Some((start, arrive)) = self.lead_in {
             let pose = engine.pose();
-            let tuning = engine.tuning;
+            let tuning = &engine.spec.tuning;
             let close = (pose.position() - start.position()).norm() < tuning.lead_in_tolerance_m
                 && wrap_angle(pose.yaw_rad - start.yaw_rad).abs() < tuning.lead_in_tolerance_rad;
             if close || now >= arrive {
@@ -467,7 +467,7 @@ impl Step for LegTrack {
         let i = self.leg.index();
         let measured = engine.encoders.legs[i];
         let Some(t0) = self.circle_t0 else {
-            if self.positioned(&measured, engine.tuning.leg_start_tolerance_rad) {
+            if self.positioned(&measured, engine.spec.tuning.leg_start_tolerance_rad) {
                 self.circle_t0 = Some(now);
                 engine.event(now, EventKind::LegCircleStarted, Some(name), String::new());
             }
@@ -702,7 +702,7 @@ impl Pickup {
             engine.pose(),
             goal,
             p.advance_speed_mps,
-            engine.tuning.pickup_turn_rate_radps,
+            engine.spec.tuning.pickup_turn_rate_radps,
         )
         .map_err(|e| e.to_string())?;
         let arrive = now.after(secs(mv.duration_s()));
@@ -732,13 +732,13 @@ impl Pickup {
 
 impl Step for Pickup {
     fn tick(&mut self, engine: &mut Engine<'_>, name: &str, _: SimTime, now: SimTime) -> Tick {
-        let tolerance = engine.tuning.pickup_joint_tolerance_rad;
+        let tolerance = engine.spec.tuning.pickup_joint_tolerance_rad;
         match self.phase {
             PickupPhase::Advance { goal, arrive } => {
                 let elapsed = (now.0 - self.started_at.0) as f64 / 1e9;
                 let moved = goal.position() + self.drift * elapsed;
                 let close = (engine.pose().position() - moved).norm()
-                    < engine.tuning.pickup_advance_tolerance_m;
+                    < engine.spec.tuning.pickup_advance_tolerance_m;
                 if now >= arrive && close {
                     engine.joint_target = self.lowered;
                     let here = Pose2::new(moved.x, moved.y, goal.yaw_rad);
@@ -750,7 +750,7 @@ impl Step for Pickup {
             PickupPhase::Lower => {
                 if engine.joints_reached(&self.lowered, tolerance) {
                     engine.joint_target = self.hold;
-                    let confirm_by = now.after(secs(engine.tuning.capture_confirm_s));
+                    let confirm_by = now.after(secs(engine.spec.tuning.capture_confirm_s));
                     self.phase = PickupPhase::Engage { confirm_by };
                 }
                 Tick::Running
@@ -767,7 +767,7 @@ impl Step for Pickup {
                     Tick::Running
                 } else if now >= confirm_by {
                     Tick::Failed(StepError::CaptureMissed {
-                        confirm_s: engine.tuning.capture_confirm_s,
+                        confirm_s: engine.spec.tuning.capture_confirm_s,
                     })
                 } else {
                     Tick::Running
@@ -804,7 +804,7 @@ impl Transport {
         let c = Vector2::from(shore.centre_m);
         let d = c - engine.pose().position();
         let goal = Pose2::new(c.x, c.y, d.y.atan2(d.x));
-        let turn = engine.tuning.turn_rate_radps;
+        let turn = engine.spec.tuning.turn_rate_radps;
         let arrive = move_to(engine, goal, t.speed_mps, turn, now)?;
         Ok(Self { goal, arrive })
     }
@@ -813,8 +813,8 @@ impl Transport {
 impl Step for Transport {
     fn tick(&mut self, engine: &mut Engine<'_>, _: &str, _: SimTime, now: SimTime) -> Tick {
         let pose = engine.pose();
-        let close =
-            (pose.position() - self.goal.position()).norm() < engine.tuning.transport_tolerance_m;
+        let close = (pose.position() - self.goal.position()).norm()
+            < engine.spec.tuning.transport_tolerance_m;
         if now < self.arrive || !close {
             return Tick::Running;
         }

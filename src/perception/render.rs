@@ -220,6 +220,7 @@ impl std::fmt::Debug for NoiseCheckpoint {
 }
 
 /// The synthetic camera (module docs).
+#[derive(Clone)]
 pub struct Renderer {
     camera: CameraModel,
     settings: RenderSettings,

@@ -102,15 +102,18 @@ impl std::fmt::Debug for SimCamera {
 }
 
 impl Clone for SimCamera {
-    /// A camera with the same settings and noise position; frames already handed out keep
-    /// drawing with the original's renderer.
+    /// A camera with the same settings and noise positions, drawing with its own copy of the
+    /// renderer (frames already handed out keep drawing with the original's).
     fn clone(&self) -> Self {
         Self {
             spec: self.spec.clone(),
             perception: self.perception.clone(),
             model: self.model.clone(),
             seed: self.seed,
-            renderer: None,
+            renderer: self
+                .renderer
+                .as_ref()
+                .map(|r| Rc::new(RefCell::new(r.borrow().clone()))),
             rng: self.rng.clone(),
             streaming: self.streaming,
             recorded: self.recorded.as_ref().map(|_| Rc::new(RefCell::new(None))),

@@ -18,6 +18,7 @@ use crate::config::{check_range, RangeError, Validate};
 use crate::control::allocation::{pwm::thrust_from_duty, ThrusterLayout};
 use crate::control::kinematics::{hull_pose_body, posture_figures, LegId};
 use crate::model::{Period, Pose2, Posture, SimTime, Twist2, VehicleParams};
+use crate::perception::apriltag::TagFamily;
 use crate::perception::pipeline::{CameraSpec, PerceptionSpec};
 use crate::perception::render::TagInstance;
 use crate::plant::{
@@ -219,7 +220,13 @@ pub struct SimPlant {
     bumps_reported: usize,
     /// Contacts begun and captures judged, for the truth channel.
     truth_events: Vec<TruthEvent>,
+    /// Each target's tags: family and `T_target_tag` (`None` for an unknown family, which
+    /// the mission check rejects).
+    tag_mounts: Vec<Vec<Option<TagMount>>>,
 }
+
+/// A tag's family and its pose on its target, `T_target_tag`.
+type TagMount = (TagFamily, Isometry3<f64>);
 
 /// The capture mechanism's state (see [`CaptureParams`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -317,6 +324,20 @@ impl SimPlant {
 
             bumps_reported: 0,
             truth_events: Vec::new(),
+            tag_mounts: sim
+                .world
+                .targets
+                .iter()
+                .map(|t| {
+                    t.tags
+                        .iter()
+                        .map(|tag| {
+                            let family = TagFamily::from_str(&tag.family).ok()?;
+                            Some((family, T_target_tag(tag)))
+                        })
+                        .collect()
+                })
+                .collect(),
             dynamics: Dynamics::new(vehicle.hydro.clone(), vehicle.mass_kg),
             environment: Environment::new(sim.environment, stream_seed(seed, 1)),
             world: World::new(sim.world),
@@ -463,7 +484,8 @@ impl SimPlant {
         let T_cam_world = (T_world_body * self.camera.spec().mount().T_body_cam).inverse();
         let t = self.time.as_secs_f64();
         let mut tags = Vec::new();
-        for (params, state) in self.world.params().targets.iter().zip(self.world.targets()) {
+        let targets = self.world.params().targets.iter().zip(self.world.targets());
+        for (i, (params, state)) in targets.enumerate() {
             let p = state.pose;
             let z = self
                 .environment
@@ -472,16 +494,15 @@ impl SimPlant {
                 Translation3::new(p.x_m, p.y_m, z),
                 UnitQuaternion::from_euler_angles(0.0, 0.0, p.yaw_rad),
             );
-            for tag in &params.tags {
-                let Ok(family) = crate::perception::apriltag::TagFamily::from_str(&tag.family)
-                else {
+            for (tag, mounted) in params.tags.iter().zip(&self.tag_mounts[i]) {
+                let Some((family, T_target_tag)) = mounted else {
                     continue;
                 };
                 tags.push(TagInstance {
-                    family,
+                    family: *family,
                     id: tag.id,
                     size_m: tag.size_m,
-                    T_cam_tag: T_cam_world * T_world_target * T_target_tag(tag),
+                    T_cam_tag: T_cam_world * T_world_target * T_target_tag,
                     occluder: None,
                 });
             }
