@@ -8,16 +8,15 @@
 //! existed.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use quadboat::mission::spec::MissionSpec;
 use quadboat::perception::pipeline::PerceptionMode;
-use quadboat::sim::scenario::run_mission;
+use quadboat::sim::scenario::{run_mission, SimMission};
 use std::path::Path;
 use std::time::Instant;
 
 fn bench(c: &mut Criterion) {
     let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/missions"));
     let base =
-        MissionSpec::load(&dir.join("pickup-indoor.yaml")).expect("the shipped mission loads");
+        SimMission::load(&dir.join("pickup-indoor.yaml")).expect("the shipped mission loads");
     let mut g = c.benchmark_group("pickup_indoor");
     g.sample_size(10);
     for (name, mode, tracking) in [
@@ -26,10 +25,11 @@ fn bench(c: &mut Criterion) {
         ("rendered_full_frame", PerceptionMode::Rendered, false),
     ] {
         let mut spec = base.clone();
-        spec.perception.mode = mode;
+        let perception = &mut spec.mission.perception;
+        perception.mode = mode;
         if !tracking {
-            spec.perception.roi_tracking = false;
-            spec.perception.search_every_frames = 1;
+            perception.roi_tracking = false;
+            perception.search_every_frames = 1;
         }
         let start = Instant::now();
         let out = run_mission(&spec, dir, None, |_| {}).expect("the mission starts");

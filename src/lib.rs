@@ -18,8 +18,10 @@
 //! them. The plant's ground truth (`Plant::truth`, a simulator's) is read for the telemetry
 //! and the report only.
 //!
-//! The simulator ([`sim`]) is one plant: [`sim::scenario`] builds it from a mission file and
-//! runs the mission; [`plant::faults`] wraps any plant with sensor faults.
+//! The simulator ([`sim`]) is one plant: [`sim::scenario`] reads its part of a mission file
+//! (the simulated world and pose fix; the engine reads the rest, and knows the arena only by
+//! the zones and tagged targets of [`arena`]), builds the plant and runs the mission;
+//! [`plant::faults`] wraps any plant with sensor faults.
 //!
 //! ## Frames and units
 //! SI units and radians everywhere inside the crate; only YAML fields named `*_deg` hold
@@ -39,6 +41,7 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod arena;
 pub mod config;
 pub mod control;
 pub mod dataset;

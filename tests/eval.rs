@@ -100,14 +100,14 @@ fn drawn_parameters_reach_the_mission_with_degrees_converted() {
         let spec = mission_from_value(&tree).unwrap();
         let x = values["start_x_m"].as_f64().unwrap();
         assert!((1.8..=2.7).contains(&x), "{x}");
-        assert_eq!(spec.start.position_m[0], x);
+        assert_eq!(spec.mission.start.position_m[0], x);
         let yaw_deg = values["start_yaw_deg"].as_f64().unwrap();
         assert!((-10.0..=10.0).contains(&yaw_deg), "{yaw_deg}");
-        assert!((spec.start.yaw_rad - yaw_deg.to_radians()).abs() < 1e-15);
+        assert!((spec.mission.start.yaw_rad - yaw_deg.to_radians()).abs() < 1e-15);
         let current = values["current_speed_mps"].as_f64().unwrap();
         assert!(current == 0.0 || current == 0.02, "{current}");
-        assert_eq!(spec.world.environment.current.speed_mps, current);
-        let quadboat::mission::spec::StepAction::Approach(a) = &spec.steps[0].action else {
+        assert_eq!(spec.scenario.world.environment.current.speed_mps, current);
+        let quadboat::mission::spec::StepAction::Approach(a) = &spec.mission.steps[0].action else {
             panic!("step 0 is an approach")
         };
         assert_eq!(a.speed_mps, 0.25);

@@ -3,22 +3,21 @@
 //! stream goes stale, freezes or drops, and end the step when it does not come back.
 
 use quadboat::mission::runner::{run, FailureReason, Outcome, RunOutput};
-use quadboat::mission::spec::MissionSpec;
 use quadboat::model::SimTime;
 use quadboat::perception::pipeline::PerceptionMode;
 use quadboat::plant::faults::{FaultKind, FaultSpec, Stream};
 use quadboat::plant::{Commands, Plant, PlantError, Sensors, Truth, TruthEvent};
-use quadboat::sim::scenario::{build, run_mission};
+use quadboat::sim::scenario::{build, run_mission, SimMission};
 use std::path::Path;
 
 fn missions_dir() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/missions"))
 }
 
-fn load(name: &str) -> MissionSpec {
-    let mut spec = MissionSpec::load(&missions_dir().join(format!("{name}.yaml"))).unwrap();
-    spec.perception.mode = PerceptionMode::Model;
-    spec
+fn load(name: &str) -> SimMission {
+    let mut file = SimMission::load(&missions_dir().join(format!("{name}.yaml"))).unwrap();
+    file.mission.perception.mode = PerceptionMode::Model;
+    file
 }
 
 /// A plant that offers no ground truth: what a real boat is to the engine.
@@ -52,8 +51,8 @@ impl<P: Plant> Plant for NoTruth<P> {
 fn a_mission_runs_to_the_same_decisions_on_a_plant_without_truth() {
     let spec = load("pickup-indoor");
     let with_truth = run_mission(&spec, missions_dir(), None, |_| {}).unwrap();
-    let (plant, start) = build(&spec, missions_dir(), spec.seed).unwrap();
-    let blind = run(&spec, start, NoTruth(plant), |_| {}, |_| {}).unwrap();
+    let (plant, start) = build(&spec, missions_dir(), spec.mission.seed).unwrap();
+    let blind = run(&spec.mission, start, NoTruth(plant), |_| {}, |_| {}).unwrap();
     assert_eq!(
         blind.outcome,
         Outcome::Success,
@@ -96,7 +95,7 @@ fn a_mission_runs_to_the_same_decisions_on_a_plant_without_truth() {
 
 fn with_fault(name: &str, fault: FaultSpec) -> RunOutput {
     let mut spec = load(name);
-    spec.faults = vec![fault];
+    spec.mission.faults = vec![fault];
     run_mission(&spec, missions_dir(), None, |_| {}).unwrap()
 }
 
@@ -277,7 +276,7 @@ fn a_noise_burst_on_the_fix_is_not_a_failsafe_but_moves_the_vehicle() {
 
 #[test]
 fn the_fault_mission_recovers_from_its_faults() {
-    let spec = MissionSpec::load(&missions_dir().join("pickup-indoor-faults.yaml")).unwrap();
+    let spec = SimMission::load(&missions_dir().join("pickup-indoor-faults.yaml")).unwrap();
     let out = run_mission(&spec, missions_dir(), None, |_| {}).unwrap();
     assert_eq!(out.outcome, Outcome::Success, "{:?}", out.failure_detail);
     let count = |kind: &str| out.events.iter().filter(|e| e.kind == kind).count();

@@ -4,6 +4,7 @@
 use quadboat::mission::runner::{FailureReason, Outcome, RunOutput};
 use quadboat::mission::spec::{MissionSpec, StepAction};
 use quadboat::sim::scenario::run_mission;
+use quadboat::sim::scenario::SimMission;
 use std::path::Path;
 
 fn missions_dir() -> &'static Path {
@@ -11,7 +12,7 @@ fn missions_dir() -> &'static Path {
 }
 
 fn run(name: &str) -> RunOutput {
-    let spec = MissionSpec::load(&missions_dir().join(format!("{name}.yaml"))).unwrap();
+    let spec = SimMission::load(&missions_dir().join(format!("{name}.yaml"))).unwrap();
     run_mission(&spec, missions_dir(), None, |_| {}).unwrap()
 }
 
@@ -94,7 +95,7 @@ fn maneuverability_fails_unchanged_and_passes_reshaped() {
 #[test]
 fn same_seed_gives_the_same_report_bytes() {
     use quadboat::mission::report::write_report;
-    let spec = MissionSpec::load(&missions_dir().join("crossbar.yaml")).unwrap();
+    let spec = SimMission::load(&missions_dir().join("crossbar.yaml")).unwrap();
     let dirs = [tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap()];
     for d in &dirs {
         let out = run_mission(&spec, missions_dir(), None, |_| {}).unwrap();
@@ -185,10 +186,10 @@ fn indoor_pickup_rescues_the_target() {
     assert!((last.pose[0] - 4.9).abs() < 0.4, "{:?}", last.pose);
 }
 
-fn spec_from(name: &str, edit: impl FnOnce(&mut MissionSpec)) -> MissionSpec {
-    let mut spec = MissionSpec::load(&missions_dir().join(format!("{name}.yaml"))).unwrap();
-    edit(&mut spec);
-    spec
+fn spec_from(name: &str, edit: impl FnOnce(&mut MissionSpec)) -> SimMission {
+    let mut file = SimMission::load(&missions_dir().join(format!("{name}.yaml"))).unwrap();
+    edit(&mut file.mission);
+    file
 }
 
 #[test]
@@ -264,7 +265,7 @@ fn a_pickup_miss_resettles_and_retries() {
 fn outdoor_pickup_rescues_the_target_in_wind_waves_and_glare() {
     // The full campaign (RESULTS.md) succeeds on 16 of 20 seeds; these three succeed at the
     // first capture attempt. Without the smoothed settle criterion none of them settles.
-    let spec = MissionSpec::load(&missions_dir().join("pickup-outdoor.yaml")).unwrap();
+    let spec = SimMission::load(&missions_dir().join("pickup-outdoor.yaml")).unwrap();
     for seed in [1, 2, 3] {
         let out = run_mission(&spec, missions_dir(), Some(seed), |_| {}).unwrap();
         assert_eq!(
@@ -315,7 +316,7 @@ fn indoor_pickup_needs_no_clarabel_solve_and_matches_clarabel_alone() {
         s.perception.mode = quadboat::perception::pipeline::PerceptionMode::Model;
     });
     let mut clarabel = fast.clone();
-    clarabel.control.mpc.equality_first = false;
+    clarabel.mission.control.mpc.equality_first = false;
     let a = run_mission(&fast, missions_dir(), Some(1), |_| {}).unwrap();
     let b = run_mission(&clarabel, missions_dir(), Some(1), |_| {}).unwrap();
     assert_eq!(a.outcome, Outcome::Success, "{:?}", a.failure_detail);

@@ -2,7 +2,7 @@
 
 use anyhow::Context;
 use clap::Args;
-use quadboat::mission::spec::MissionSpec;
+use quadboat::sim::scenario::SimMission;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -19,12 +19,13 @@ impl CheckArgs {
     pub fn execute(self) -> anyhow::Result<ExitCode> {
         let mut bad = 0;
         for path in &self.missions {
-            let checked = MissionSpec::load(path)
+            let checked = SimMission::load(path)
                 .map_err(anyhow::Error::from)
-                .and_then(|spec| {
-                    spec.resolve_vehicle(&super::run::mission_dir(path))
+                .and_then(|file| {
+                    file.mission
+                        .resolve_vehicle(&super::run::mission_dir(path))
                         .context("loading the vehicle")?;
-                    Ok(spec)
+                    Ok(file.mission)
                 });
             match checked {
                 Ok(spec) => println!("{}: ok ({} steps)", path.display(), spec.steps.len()),

@@ -5,9 +5,8 @@ use anyhow::Context;
 use clap::Args;
 use quadboat::dataset::euroc::{EurocWriter, ImageFormat, SensorYaml};
 use quadboat::dataset::{DatasetSpec, FrameTruth, TagGroundTruth, TagSpec};
-use quadboat::mission::spec::MissionSpec;
 use quadboat::perception::pipeline::PerceptionMode;
-use quadboat::sim::scenario::run_mission_recording;
+use quadboat::sim::scenario::{run_mission_recording, SimMission};
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -46,11 +45,13 @@ impl RecordArgs {
         if !(1..=100).contains(&self.quality) {
             anyhow::bail!("--quality {}: expected 1 to 100", self.quality);
         }
-        let mut spec = MissionSpec::load(&self.mission).context("loading the mission")?;
-        spec.perception.mode = PerceptionMode::Rendered;
+        let mut file = SimMission::load(&self.mission).context("loading the mission")?;
+        let perception = &mut file.mission.perception;
+        perception.mode = PerceptionMode::Rendered;
         // Every camera frame drawn whole: no tracking window, no skipped search frames.
-        spec.perception.roi_tracking = false;
-        spec.perception.search_every_frames = 1;
+        perception.roi_tracking = false;
+        perception.search_every_frames = 1;
+        let spec = &file.mission;
         let cam = &spec.camera;
         let camera = quadboat::sim::camera::camera_model(cam);
         let mount = cam.mount();
@@ -104,7 +105,7 @@ impl RecordArgs {
         let mut seen = 0usize;
         let mut write_error: Option<anyhow::Error> = None;
         let output = run_mission_recording(
-            &spec,
+            &file,
             &super::run::mission_dir(&self.mission),
             self.seed,
             |_| {},

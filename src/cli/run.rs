@@ -4,8 +4,7 @@ use anyhow::Context;
 use clap::Args;
 use quadboat::mission::report::write_report;
 use quadboat::mission::runner::Outcome;
-use quadboat::mission::spec::MissionSpec;
-use quadboat::sim::scenario::run_mission;
+use quadboat::sim::scenario::{run_mission, SimMission};
 use quadboat::telemetry::table::{Align, Table};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -62,14 +61,15 @@ pub fn timestamp() -> String {
 impl RunArgs {
     /// Runs the mission and prints its summary.
     pub fn execute(self) -> anyhow::Result<ExitCode> {
-        let spec = MissionSpec::load(&self.mission).context("loading the mission")?;
+        let file = SimMission::load(&self.mission).context("loading the mission")?;
+        let spec = &file.mission;
         let out_dir = self.out.clone().unwrap_or_else(|| {
             PathBuf::from("runs").join(format!("{}-{}", spec.name, timestamp()))
         });
         let terminal = std::io::stderr().is_terminal();
         let quiet = self.quiet;
         let mut last_line = -1.0f64;
-        let output = run_mission(&spec, &mission_dir(&self.mission), self.seed, |p| {
+        let output = run_mission(&file, &mission_dir(&self.mission), self.seed, |p| {
             if quiet {
                 return;
             }

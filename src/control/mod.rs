@@ -7,7 +7,7 @@
 //!   `E`, and the saturating allocators.
 //! - [`pid`]: discrete PID loops and the paper's gain tables.
 //! - [`mpc`]: the paper's error-model MPC, solved as a sparse QP with Clarabel.
-//! - [`reference`]: interim targets and time-parametrised reference trajectories.
+//! - [`reference`](mod@reference): interim targets and time-parametrised reference trajectories.
 
 pub mod allocation;
 pub mod figures;

@@ -12,6 +12,7 @@
 use crate::config::{check_range, locate_field, ConfigError, RangeError, Validate};
 use crate::eval::sample::Distribution;
 use crate::mission::spec::MissionSpec;
+use crate::sim::scenario::SimMission;
 use serde::{Deserialize, Serialize};
 use serde_yaml::Value;
 use std::fmt;
@@ -480,9 +481,9 @@ pub struct Campaign {
     pub distributions: Vec<Distribution>,
 }
 
-/// Reads a mission document as a YAML tree and as a checked [`MissionSpec`].
+/// Reads a mission document as a YAML tree, and checks it as a [`SimMission`].
 fn load_mission(path: &Path) -> Result<Value, ConfigError> {
-    MissionSpec::load(path)?;
+    SimMission::load(path)?;
     let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
         file: path.to_path_buf(),
         source,
@@ -495,14 +496,12 @@ fn load_mission(path: &Path) -> Result<Value, ConfigError> {
     })
 }
 
-/// Reads a mutated mission tree as a checked [`MissionSpec`].
+/// Reads a mutated mission tree as a checked mission and simulator scenario.
 ///
 /// # Errors
 /// serde's message (unknown field, wrong type) or the range error.
-pub fn mission_from_value(value: &Value) -> Result<MissionSpec, String> {
-    let spec: MissionSpec = serde_yaml::from_value(value.clone()).map_err(|e| e.to_string())?;
-    spec.validate().map_err(|e| e.to_string())?;
-    Ok(spec)
+pub fn mission_from_value(value: &Value) -> Result<SimMission, String> {
+    SimMission::from_value(value)
 }
 
 impl Campaign {

@@ -1,12 +1,16 @@
 //! The mission file: what a user writes, checked at load time.
 //!
-//! A mission names the vehicle, the world it runs in, the localisation, the controller
-//! settings, where it starts and the steps it sequences. Every step has a `name`, an optional
+//! A mission names the vehicle, what it knows of its world (the shore zone and the targets by
+//! their tags: [`ArenaSpec`]), the pose fix rate, the controller settings, where it starts and
+//! the steps it sequences. The same file may describe a simulated world (boundary,
+//! environment, obstacles, the targets' bodies, the fix's noise); those keys are the
+//! simulator's to read ([`crate::sim::scenario::Scenario`]), and this module skips them. Every step has a `name`, an optional
 //! `timeout_s`, what to do `on_failure` (`abort`, `{retry: {times, from}}` or `{goto: step}`)
 //! and exactly one action key (`approach`, `track`, `posture`, `leg_track`, `teleop`, `wait`).
 //! Unknown fields are errors, and so are out-of-range numbers and dangling step or target
 //! names, each reported with the file, line and column.
 
+use crate::arena::{TagParams, Zone};
 use crate::config::{check_positive, check_range, ConfigError, RangeError, Validate};
 use crate::control::mpc::MpcSettings;
 use crate::control::reference::{Circle, FigureEight, HeadingMode, Polyline, Trajectory};
@@ -14,9 +18,6 @@ use crate::mission::failsafe::FailsafeSpec;
 use crate::model::{Posture, VehicleParams};
 use crate::perception::pipeline::{CameraSpec, PerceptionSpec};
 use crate::plant::faults::FaultSpec;
-use crate::sim::environment::EnvironmentParams;
-use crate::sim::sensors::PoseFixParams;
-use crate::sim::world::{Boundary, Obstacle, TargetParams, WorldParams, Zone};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -37,12 +38,13 @@ pub struct MissionSpec {
     /// An inline vehicle (instead of `vehicle_file`).
     #[serde(default)]
     pub vehicle: Option<VehicleParams>,
-    /// The world: pool or open water, shore, environment, obstacles, targets.
+    /// What the mission knows of its world: the shore zone and the targets by their tags
+    /// (the section's other keys describe a simulated world: the plant's to read).
     #[serde(default)]
-    pub world: WorldSpec,
-    /// The pose fix.
+    pub world: ArenaSpec,
+    /// The pose fix the engine expects (its other keys are the simulator's).
     #[serde(default)]
-    pub localization: PoseFixParams,
+    pub localization: LocalizationSpec,
     /// Controller rates and settings.
     #[serde(default)]
     pub control: ControlSpec,
@@ -170,31 +172,43 @@ impl Validate for TuningSpec {
     }
 }
 
-/// The world section.
+/// The mission's view of the `world` section: where to bring a rescued target and what the
+/// targets look like to the camera. Keys it does not know (the boundary, the environment,
+/// obstacles, a target's mass) belong to the plant that simulates the world, which reads the
+/// same section and rejects what it does not know either.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct WorldSpec {
-    /// Pool (default 6 m x 6 m) or open water.
-    pub boundary: Boundary,
+#[serde(default)]
+pub struct ArenaSpec {
     /// The shore zone.
     pub shore: Option<Zone>,
-    /// Current, wind, waves.
-    pub environment: EnvironmentParams,
-    /// Obstacles.
-    pub obstacles: Vec<Obstacle>,
-    /// Floating targets.
-    pub targets: Vec<TargetParams>,
+    /// The targets to rescue.
+    pub targets: Vec<TargetRef>,
 }
 
-impl WorldSpec {
-    /// The simulator's world parameters.
-    pub fn world_params(&self) -> WorldParams {
-        WorldParams {
-            boundary: self.boundary.clone(),
-            shore: self.shore.clone(),
-            obstacles: self.obstacles.clone(),
-            targets: self.targets.clone(),
-        }
+/// A target as the mission knows it: by name, its tags and where it was last reported.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TargetRef {
+    /// Name, used by steps and in reports.
+    pub name: String,
+    /// Last known position `[x, y]` (inertial), m: where an approach heads.
+    pub position_m: [f64; 2],
+    /// The tags the camera knows it by.
+    #[serde(default)]
+    pub tags: Vec<TagParams>,
+}
+
+/// The mission's view of the `localization` section: how often the pose fix arrives (the
+/// engine's pose filter is tuned to it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct LocalizationSpec {
+    /// Fix rate, Hz.
+    pub rate_hz: f64,
+}
+
+impl Default for LocalizationSpec {
+    fn default() -> Self {
+        Self { rate_hz: 100.0 }
     }
 }
 
@@ -1019,9 +1033,12 @@ impl Validate for MissionSpec {
             v.validate().map_err(|e| e.within("vehicle"))?;
         }
         self.world_validate()?;
-        self.localization
-            .validate()
-            .map_err(|e| e.within("localization"))?;
+        check_range(
+            "localization.rate_hz",
+            self.localization.rate_hz,
+            0.1,
+            1000.0,
+        )?;
         let c = &self.control;
         check_range("control.physics_rate_hz", c.physics_rate_hz, 10.0, 10_000.0)?;
         check_range(
@@ -1109,10 +1126,10 @@ impl Validate for MissionSpec {
 impl MissionSpec {
     fn world_validate(&self) -> Result<(), RangeError> {
         let w = &self.world;
-        w.world_params().validate().map_err(|e| e.within("world"))?;
-        w.environment
-            .validate()
-            .map_err(|e| e.within("world.environment"))?;
+        if let Some(z) = &w.shore {
+            check_positive("world.shore.size_m[0]", z.size_m[0])?;
+            check_positive("world.shore.size_m[1]", z.size_m[1])?;
+        }
         let mut seen: Vec<&str> = Vec::new();
         for (i, t) in w.targets.iter().enumerate() {
             if seen.contains(&t.name.as_str()) {
@@ -1123,6 +1140,14 @@ impl MissionSpec {
                 ));
             }
             seen.push(&t.name);
+            for (k, tag) in t.tags.iter().enumerate() {
+                check_range(
+                    &format!("world.targets[{i}].tags[{k}].size_m"),
+                    tag.size_m,
+                    0.005,
+                    5.0,
+                )?;
+            }
         }
         Ok(())
     }

@@ -1,6 +1,7 @@
 //! Planar collision geometry: oriented boxes and discs, with exact overlap tests
 //! (separating axes for box pairs, closest point for box-disc).
 
+use crate::arena::Zone;
 use nalgebra::Vector2;
 
 /// An oriented rectangle in the plane.
@@ -22,6 +23,16 @@ impl Obb {
             half_extents_m: Vector2::new(length_m / 2.0, width_m / 2.0),
             yaw_rad,
         }
+    }
+
+    /// The zone as a box.
+    pub fn of_zone(zone: &Zone) -> Self {
+        Self::new(
+            Vector2::from(zone.centre_m),
+            zone.size_m[0],
+            zone.size_m[1],
+            zone.yaw_rad,
+        )
     }
 
     fn axes(&self) -> [Vector2<f64>; 2] {

@@ -6,8 +6,8 @@
 //!   components), as body-frame wrenches and as the wave motion that shakes the camera.
 //! - [`plant`]: the vehicle in its world behind the [`crate::plant::Plant`] boundary, with
 //!   its sensors ([`sensors`], [`camera`]) and actuators ([`actuators`]).
-//! - [`scenario`]: a mission run in the simulator: the plant built from the mission file's
-//!   world, localisation and camera sections.
+//! - [`scenario`]: the simulator's part of a mission file (the world and the pose fix) and a
+//!   mission run in the simulator: the plant built from it and the mission's camera.
 //!
 //! ## Limits of the model
 //! - Planar rigid body: roll, pitch and heave are not dynamic states; the wave motion moves

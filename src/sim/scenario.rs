@@ -1,18 +1,128 @@
-//! A mission run in the simulator: the [`SimPlant`] built from the parts of a mission file
-//! that describe the simulated world (world, localisation, camera and image effects, the
-//! capture mechanism), wrapped in the mission's sensor faults, and handed to the engine's run
-//! loop ([`crate::mission::runner::run`]), which sees only the plant boundary.
+//! A mission run in the simulator.
+//!
+//! A mission file holds two readers' sections. The engine reads the mission
+//! ([`MissionSpec`]: steps, control, camera, the shore and the targets by their tags); the
+//! simulator reads its [`Scenario`] from the same file: the whole `world` section (boundary,
+//! environment, obstacles, the targets' bodies) and the whole `localization` section (the
+//! fix's noise and dropouts). Each rejects the keys of its sections it does not know, so a
+//! typo is caught by one of them. [`SimMission`] is the file read both ways.
+//!
+//! [`build`] makes the [`SimPlant`] from the scenario, the camera and image effects and the
+//! capture mechanism the mission's pickup describes, wraps it in the mission's sensor faults,
+//! and [`run_mission`] hands it to the engine's run loop ([`crate::mission::runner::run`]),
+//! which sees only the plant boundary.
 
+use crate::config::{ConfigError, RangeError, Validate};
 use crate::mission::runner::{run, Progress, RunError, RunOutput, RunStart};
 use crate::mission::spec::{MissionSpec, StepAction};
 use crate::model::Pose2;
 use crate::plant::faults::FaultyPlant;
 use crate::sim::camera::RecordedFrame;
+use crate::sim::environment::EnvironmentParams;
 use crate::sim::geometry::Obb;
 use crate::sim::plant::{CaptureParams, SimParams, SimPlant};
-use crate::sim::world::Boundary;
+use crate::sim::sensors::PoseFixParams;
+use crate::sim::world::{Boundary, Obstacle, TargetParams, WorldParams, Zone};
 use crate::telemetry::Scene;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
+
+/// The simulator's sections of a mission file. Top-level keys other than these two are the
+/// mission's.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Scenario {
+    /// The simulated world.
+    #[serde(default)]
+    pub world: WorldSpec,
+    /// The simulated pose fix.
+    #[serde(default)]
+    pub localization: PoseFixParams,
+}
+
+/// The `world` section as the simulator reads it.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WorldSpec {
+    /// Pool (default 6 m x 6 m) or open water.
+    pub boundary: Boundary,
+    /// The shore zone.
+    pub shore: Option<Zone>,
+    /// Current, wind, waves.
+    pub environment: EnvironmentParams,
+    /// Obstacles.
+    pub obstacles: Vec<Obstacle>,
+    /// Floating targets.
+    pub targets: Vec<TargetParams>,
+}
+
+impl WorldSpec {
+    /// The simulator's world parameters.
+    pub fn world_params(&self) -> WorldParams {
+        WorldParams {
+            boundary: self.boundary.clone(),
+            shore: self.shore.clone(),
+            obstacles: self.obstacles.clone(),
+            targets: self.targets.clone(),
+        }
+    }
+}
+
+impl Validate for Scenario {
+    fn validate(&self) -> Result<(), RangeError> {
+        let w = &self.world;
+        w.world_params().validate().map_err(|e| e.within("world"))?;
+        w.environment
+            .validate()
+            .map_err(|e| e.within("world.environment"))?;
+        self.localization
+            .validate()
+            .map_err(|e| e.within("localization"))
+    }
+}
+
+/// A mission file read by the engine and by the simulator.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimMission {
+    /// The engine's mission.
+    pub mission: MissionSpec,
+    /// The simulator's world and pose fix.
+    pub scenario: Scenario,
+}
+
+impl SimMission {
+    /// Loads a mission file for the simulator: the mission (and the vehicle file it names),
+    /// then the scenario.
+    ///
+    /// # Errors
+    /// [`ConfigError`] with the file, line and column, from whichever reader rejects it.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let mission = MissionSpec::load(path)?;
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        let scenario = crate::config::parse_yaml(&text, path)?;
+        Ok(Self { mission, scenario })
+    }
+
+    /// Reads a mission document (a YAML tree) both ways and checks both.
+    ///
+    /// # Errors
+    /// serde's message (unknown field, wrong type) or the range error.
+    pub fn from_value(value: &serde_yaml::Value) -> Result<Self, String> {
+        fn read<T: serde::de::DeserializeOwned + Validate>(
+            value: &serde_yaml::Value,
+        ) -> Result<T, String> {
+            let spec: T = serde_yaml::from_value(value.clone()).map_err(|e| e.to_string())?;
+            spec.validate().map_err(|e| e.to_string())?;
+            Ok(spec)
+        }
+        Ok(Self {
+            mission: read(value)?,
+            scenario: read(value)?,
+        })
+    }
+}
 
 /// Mixed into the run seed for the fault noise.
 const FAULT_SEED: u64 = 0xFA17;
@@ -20,13 +130,14 @@ const FAULT_SEED: u64 = 0xFA17;
 /// How far above a pickup's lowered body top the body may stop and still take hold, m.
 const CAPTURE_HEIGHT_MARGIN_M: f64 = 0.02;
 
-/// The simulator's parameters for `spec`.
-pub fn sim_params(spec: &MissionSpec) -> SimParams {
+/// The simulator's parameters for `file`.
+pub fn sim_params(file: &SimMission) -> SimParams {
+    let spec = &file.mission;
     SimParams {
         physics_rate_hz: spec.control.physics_rate_hz,
-        pose_fix: spec.localization.clone(),
-        environment: spec.world.environment.clone(),
-        world: spec.world.world_params(),
+        pose_fix: file.scenario.localization.clone(),
+        environment: file.scenario.world.environment.clone(),
+        world: file.scenario.world.world_params(),
         camera: spec.camera.clone(),
         perception: spec.perception.clone(),
         capture: capture_params(spec),
@@ -58,23 +169,25 @@ pub fn start_pose(spec: &MissionSpec) -> Pose2 {
 }
 
 /// The scene of the world, for plots.
-pub fn scene_of(spec: &MissionSpec) -> Scene {
+pub fn scene_of(world: &WorldSpec) -> Scene {
     let mut scene = Scene::default();
-    if let Boundary::Pool { size_x_m, size_y_m } = spec.world.boundary {
+    if let Boundary::Pool { size_x_m, size_y_m } = world.boundary {
         scene.pool = Some([0.0, 0.0, size_x_m, size_y_m]);
     }
     let poly = |o: &Obb| o.corners().map(|c| [c.x, c.y]).to_vec();
-    if let Some(z) = &spec.world.shore {
-        scene.polygons.push(("shore".into(), poly(&z.obb())));
+    if let Some(z) = &world.shore {
+        scene
+            .polygons
+            .push(("shore".into(), poly(&Obb::of_zone(z))));
     }
-    for (i, o) in spec.world.obstacles.iter().enumerate() {
+    for (i, o) in world.obstacles.iter().enumerate() {
         for b in o.plan_boxes() {
             scene
                 .polygons
                 .push((format!("{} {i}", o.label()), poly(&b)));
         }
     }
-    for t in &spec.world.targets {
+    for t in &world.targets {
         scene
             .discs
             .push((t.name.clone(), t.position_m, t.diameter_m / 2.0));
@@ -87,21 +200,22 @@ pub fn scene_of(spec: &MissionSpec) -> Scene {
 /// # Errors
 /// [`RunError`] for a bad vehicle file or invalid simulation parameters.
 pub fn build(
-    spec: &MissionSpec,
+    file: &SimMission,
     mission_dir: &Path,
     seed: u64,
 ) -> Result<(FaultyPlant<SimPlant>, RunStart), RunError> {
+    let spec = &file.mission;
     let vehicle = spec.resolve_vehicle(mission_dir)?;
     let posture = spec.start.posture.posture(&vehicle);
     let pose = start_pose(spec);
-    let plant = SimPlant::new(vehicle.clone(), sim_params(spec), pose, posture, seed)?;
+    let plant = SimPlant::new(vehicle.clone(), sim_params(file), pose, posture, seed)?;
     let plant = FaultyPlant::new(plant, spec.faults.clone(), seed ^ FAULT_SEED);
     let start = RunStart {
         vehicle,
         pose,
         posture,
         seed,
-        scene: scene_of(spec),
+        scene: scene_of(&file.scenario.world),
     };
     Ok((plant, start))
 }
@@ -113,12 +227,13 @@ pub fn build(
 /// [`RunError`] when the run cannot start (bad vehicle file, invalid parameters). A mission
 /// that starts always returns its output, failed or not.
 pub fn run_mission(
-    spec: &MissionSpec,
+    file: &SimMission,
     mission_dir: &Path,
     seed: Option<u64>,
     progress: impl FnMut(&Progress),
 ) -> Result<RunOutput, RunError> {
-    let (plant, start) = build(spec, mission_dir, seed.unwrap_or(spec.seed))?;
+    let spec = &file.mission;
+    let (plant, start) = build(file, mission_dir, seed.unwrap_or(spec.seed))?;
     run(spec, start, plant, progress, |_| {})
 }
 
@@ -128,17 +243,79 @@ pub fn run_mission(
 /// # Errors
 /// As [`run_mission`].
 pub fn run_mission_recording(
-    spec: &MissionSpec,
+    file: &SimMission,
     mission_dir: &Path,
     seed: Option<u64>,
     progress: impl FnMut(&Progress),
     mut on_frame: impl FnMut(RecordedFrame),
 ) -> Result<RunOutput, RunError> {
-    let (mut plant, start) = build(spec, mission_dir, seed.unwrap_or(spec.seed))?;
+    let spec = &file.mission;
+    let (mut plant, start) = build(file, mission_dir, seed.unwrap_or(spec.seed))?;
     plant.inner_mut().record_frames();
     run(spec, start, plant, progress, |p| {
         if let Some(frame) = p.inner_mut().take_recorded_frame() {
             on_frame(frame);
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::sensors::PoseFixKind;
+
+    fn missions_dir() -> &'static Path {
+        Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/missions"))
+    }
+
+    #[test]
+    fn the_engine_and_the_simulator_each_read_their_part_of_one_file() {
+        let file = SimMission::load(&missions_dir().join("pickup-outdoor.yaml")).unwrap();
+        let (mission, scenario) = (&file.mission, &file.scenario);
+        // The engine: the target by its tag and reported position, the shore, the fix rate.
+        assert_eq!(mission.world.targets.len(), 1);
+        let target = &mission.world.targets[0];
+        assert_eq!(target.name, "buoy");
+        assert_eq!(target.position_m, [2.5, 0.8]);
+        assert_eq!(target.tags[0].size_m, 0.12);
+        assert_eq!(mission.world.shore.as_ref().unwrap().centre_m, [6.0, 0.0]);
+        assert_eq!(mission.localization.rate_hz, 10.0);
+        // The simulator: the same target's body, the water, the wind and the fix's noise.
+        let body = &scenario.world.targets[0];
+        assert_eq!((body.name.as_str(), body.position_m), ("buoy", [2.5, 0.8]));
+        assert_eq!((body.mass_kg, body.diameter_m), (2.0, 0.14));
+        assert_eq!(scenario.world.boundary, Boundary::OpenWater);
+        assert_eq!(scenario.world.environment.wind.mean_speed_mps, 3.0);
+        assert_eq!(scenario.localization.kind, PoseFixKind::Gps);
+        assert_eq!(scenario.localization.position_noise_m, 0.02);
+        assert_eq!(scenario.world.shore, mission.world.shore);
+    }
+
+    #[test]
+    fn a_mission_without_a_simulated_world_reads_the_same_for_both() {
+        let text = "name: bare\nsteps:\n  - name: hold\n    wait: {duration_s: 1}\n";
+        let value: serde_yaml::Value = serde_yaml::from_str(text).unwrap();
+        let file = SimMission::from_value(&value).unwrap();
+        assert!(file.mission.world.targets.is_empty());
+        assert_eq!(file.mission.localization.rate_hz, 100.0);
+        assert_eq!(file.scenario, Scenario::default());
+        assert_eq!(
+            file.mission.localization.rate_hz,
+            file.scenario.localization.rate_hz
+        );
+    }
+
+    #[test]
+    fn a_value_the_simulator_rejects_is_an_error_of_the_whole_file() {
+        let text = "name: bad\nworld: {environment: {wind: {mean_speed_mps: -1}}}\n\
+                    steps:\n  - name: hold\n    wait: {duration_s: 1}\n";
+        let value: serde_yaml::Value = serde_yaml::from_str(text).unwrap();
+        let err = SimMission::from_value(&value).unwrap_err();
+        assert!(
+            err.contains("world.environment.wind.mean_speed_mps"),
+            "{err}"
+        );
+        // The engine alone has no opinion on the wind.
+        assert!(serde_yaml::from_value::<MissionSpec>(value).is_ok());
+    }
 }

@@ -20,6 +20,8 @@ use crate::sim::geometry::Obb;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
+pub use crate::arena::{TagParams, Zone};
+
 /// The water area.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, rename_all = "snake_case", tag = "kind")]
@@ -42,36 +44,6 @@ impl Default for Boundary {
             size_x_m: 6.0,
             size_y_m: 6.0,
         }
-    }
-}
-
-/// A rectangular zone (the shore, where a rescued target is released).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Zone {
-    /// Centre `[x, y]`, m.
-    pub centre_m: [f64; 2],
-    /// Side lengths `[along, across]`, m.
-    pub size_m: [f64; 2],
-    /// Orientation of the first side, radians CCW (YAML: `yaw_deg`).
-    #[serde(rename = "yaw_deg", with = "crate::config::deg", default)]
-    pub yaw_rad: f64,
-}
-
-impl Zone {
-    /// Whether `p` (inertial, m) lies inside the zone.
-    pub fn contains(&self, p: &Vector2<f64>) -> bool {
-        self.obb().contains(p)
-    }
-
-    /// The zone as a box.
-    pub fn obb(&self) -> Obb {
-        Obb::new(
-            Vector2::from(self.centre_m),
-            self.size_m[0],
-            self.size_m[1],
-            self.yaw_rad,
-        )
     }
 }
 
@@ -181,24 +153,6 @@ pub enum Obstacle {
 
 fn default_wall_thickness() -> f64 {
     0.05
-}
-
-/// An AprilTag on a target.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TagParams {
-    /// Tag family name, e.g. `tag36h11`.
-    pub family: String,
-    /// Tag id.
-    pub id: u32,
-    /// Tag size (outer black border edge), m.
-    pub size_m: f64,
-    /// Position of the tag centre on the target `[x, y, z]` in the target frame, m.
-    #[serde(default)]
-    pub offset_m: [f64; 3],
-    /// Yaw of the tag on the target, radians (YAML: `yaw_deg`).
-    #[serde(rename = "yaw_deg", with = "crate::config::deg", default)]
-    pub yaw_rad: f64,
 }
 
 /// A floating target to be rescued.
@@ -409,7 +363,7 @@ impl World {
         self.params
             .shore
             .as_ref()
-            .is_some_and(|z| z.obb().contains(p))
+            .is_some_and(|z| Obb::of_zone(z).contains(p))
     }
 
     /// Every collision of the vehicle at `pose` with `footprint`.
