@@ -32,7 +32,13 @@ fn bench(c: &mut Criterion) {
             perception.search_every_frames = 1;
         }
         let start = Instant::now();
-        let out = run_mission(&spec, dir, None, |_| {}).expect("the mission starts");
+        // The rows are kept, as `quadboat run` keeps them for its plots.
+        let run = || {
+            let mut rows = Vec::new();
+            let out = run_mission(&spec, dir, None, &mut rows, |_| {}).expect("the mission starts");
+            (out, rows)
+        };
+        let (out, _) = run();
         let wall = start.elapsed().as_secs_f64();
         println!(
             "pickup_indoor/{name}: {:?}, {:.1} s simulated in {:.3} s: {:.0}x real time",
@@ -41,9 +47,7 @@ fn bench(c: &mut Criterion) {
             wall,
             out.duration_s / wall
         );
-        g.bench_function(name, |b| {
-            b.iter(|| run_mission(&spec, dir, None, |_| {}).expect("the mission starts"))
-        });
+        g.bench_function(name, |b| b.iter(run));
     }
     g.finish();
 }

@@ -15,8 +15,10 @@
 //! ([`mission::control_stack`]) turns them into thruster and joint commands (reference
 //! interpolation, then [`control::mpc`], velocity [`control::pid`] and
 //! [`control::allocation`]; leg [`control::kinematics`] and joint PID), and the plant applies
-//! them. The plant's ground truth (`Plant::truth`, a simulator's) is read for the telemetry
-//! and the report only.
+//! them. Each tick's telemetry row and events stream into a [`telemetry::TelemetrySink`] (the
+//! run's files, memory, or nowhere), and the step metrics are gathered as they pass. The
+//! plant's ground truth (`Plant::truth`, a simulator's) is read for the telemetry and the
+//! report only.
 //!
 //! The simulator ([`sim`]) is one plant: [`sim::scenario`] reads its part of a mission file
 //! (the simulated world and pose fix; the engine reads the rest, and knows the arena only by

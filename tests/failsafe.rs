@@ -2,12 +2,13 @@
 //! truth runs it to the same decisions), and the failsafes hold the vehicle safe when a
 //! stream goes stale, freezes or drops, and end the step when it does not come back.
 
+use crate::support::{run_sim, Ran};
 use quadboat::mission::runner::{run, FailureReason, Outcome, RunOutput};
 use quadboat::model::SimTime;
 use quadboat::perception::pipeline::PerceptionMode;
 use quadboat::plant::faults::{FaultKind, FaultSpec, Stream};
 use quadboat::plant::{Commands, Plant, PlantError, Sensors, Truth, TruthEvent};
-use quadboat::sim::scenario::{build, run_mission, SimMission};
+use quadboat::sim::scenario::{build, SimMission};
 use std::path::Path;
 
 fn missions_dir() -> &'static Path {
@@ -50,9 +51,19 @@ impl<P: Plant> Plant for NoTruth<P> {
 #[test]
 fn a_mission_runs_to_the_same_decisions_on_a_plant_without_truth() {
     let spec = load("pickup-indoor");
-    let with_truth = run_mission(&spec, missions_dir(), None, |_| {}).unwrap();
+    let with_truth = run_sim(&spec, None);
     let (plant, start) = build(&spec, missions_dir(), spec.mission.seed).unwrap();
-    let blind = run(&spec.mission, start, NoTruth(plant), |_| {}, |_| {}).unwrap();
+    let mut rows = Vec::new();
+    let out = run(
+        &spec.mission,
+        start,
+        NoTruth(plant),
+        &mut rows,
+        |_| {},
+        |_| {},
+    )
+    .unwrap();
+    let blind = Ran { out, rows };
     assert_eq!(
         blind.outcome,
         Outcome::Success,
@@ -93,10 +104,10 @@ fn a_mission_runs_to_the_same_decisions_on_a_plant_without_truth() {
     assert!(with_truth.rows.iter().any(|r| r.pose != r.pose_estimate));
 }
 
-fn with_fault(name: &str, fault: FaultSpec) -> RunOutput {
+fn with_fault(name: &str, fault: FaultSpec) -> Ran {
     let mut spec = load(name);
     spec.mission.faults = vec![fault];
-    run_mission(&spec, missions_dir(), None, |_| {}).unwrap()
+    run_sim(&spec, None)
 }
 
 fn event_time(out: &RunOutput, kind: &str) -> Option<f64> {
@@ -115,7 +126,7 @@ fn fault(stream: Stream, fault: FaultKind, duration_s: f64) -> FaultSpec {
 
 /// The vehicle was in its safe state between the failsafe's events: the neutral duty cycle
 /// commanded, and no thrust produced by the end.
-fn held_safe_between(out: &RunOutput, from_s: f64, to_s: f64) {
+fn held_safe_between(out: &Ran, from_s: f64, to_s: f64) {
     let neutral = quadboat::model::VehicleParams::default()
         .thruster
         .pwm
@@ -259,7 +270,7 @@ fn a_noise_burst_on_the_fix_is_not_a_failsafe_but_moves_the_vehicle() {
         fault(Stream::PoseFix, FaultKind::Noise(0.05), 3.0),
     );
     assert!(event_time(&noisy, "failsafe_entered").is_none());
-    let spread = |o: &RunOutput| {
+    let spread = |o: &Ran| {
         o.rows
             .iter()
             .filter(|r| (5.0..8.0).contains(&r.time_s))
@@ -277,7 +288,7 @@ fn a_noise_burst_on_the_fix_is_not_a_failsafe_but_moves_the_vehicle() {
 #[test]
 fn the_fault_mission_recovers_from_its_faults() {
     let spec = SimMission::load(&missions_dir().join("pickup-indoor-faults.yaml")).unwrap();
-    let out = run_mission(&spec, missions_dir(), None, |_| {}).unwrap();
+    let out = run_sim(&spec, None);
     assert_eq!(out.outcome, Outcome::Success, "{:?}", out.failure_detail);
     let count = |kind: &str| out.events.iter().filter(|e| e.kind == kind).count();
     // The pose-fix dropout is ridden out; the camera outage outlasts the recovery time, fails

@@ -1,22 +1,22 @@
 //! Missions end to end in the simulator: every paper experiment that runs on pose feedback,
 //! the maneuverability pairs, determinism.
 
-use quadboat::mission::runner::{FailureReason, Outcome, RunOutput};
+use crate::support::{run_sim, Ran};
+use quadboat::mission::runner::{FailureReason, Outcome};
 use quadboat::mission::spec::{MissionSpec, StepAction};
-use quadboat::sim::scenario::run_mission;
-use quadboat::sim::scenario::SimMission;
+use quadboat::sim::scenario::{run_mission, SimMission};
 use std::path::Path;
 
 fn missions_dir() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/missions"))
 }
 
-fn run(name: &str) -> RunOutput {
+fn run(name: &str) -> Ran {
     let spec = SimMission::load(&missions_dir().join(format!("{name}.yaml"))).unwrap();
-    run_mission(&spec, missions_dir(), None, |_| {}).unwrap()
+    run_sim(&spec, None)
 }
 
-fn scored_distance_errors(out: &RunOutput, step: &str) -> Vec<f64> {
+fn scored_distance_errors(out: &Ran, step: &str) -> Vec<f64> {
     out.rows
         .iter()
         .filter(|r| r.step == step)
@@ -98,8 +98,8 @@ fn same_seed_gives_the_same_report_bytes() {
     let spec = SimMission::load(&missions_dir().join("crossbar.yaml")).unwrap();
     let dirs = [tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap()];
     for d in &dirs {
-        let out = run_mission(&spec, missions_dir(), None, |_| {}).unwrap();
-        write_report(d.path(), &out).unwrap();
+        let out = run_sim(&spec, None);
+        write_report(d.path(), &out, &out.rows).unwrap();
     }
     for f in ["summary.json", "telemetry.csv", "events.jsonl"] {
         let a = std::fs::read(dirs[0].path().join(f)).unwrap();
@@ -108,11 +108,63 @@ fn same_seed_gives_the_same_report_bytes() {
         assert!(a == b, "{f} differs between two runs of the same seed");
     }
     // Another seed draws other pose-fix noise: other telemetry.
-    let out = run_mission(&spec, missions_dir(), Some(99), |_| {}).unwrap();
-    write_report(dirs[1].path(), &out).unwrap();
+    let out = run_sim(&spec, Some(99));
+    write_report(dirs[1].path(), &out, &out.rows).unwrap();
     let a = std::fs::read(dirs[0].path().join("telemetry.csv")).unwrap();
     let b = std::fs::read(dirs[1].path().join("telemetry.csv")).unwrap();
     assert!(a != b);
+}
+
+#[test]
+fn a_run_streams_each_row_and_event_as_it_happens() {
+    use quadboat::mission::report::{finish_report, write_report, Summary};
+    use quadboat::telemetry::{Discard, Event, RunRecorder, TelemetryRow, TelemetrySink};
+    /// Notes how many rows had arrived when each event came.
+    #[derive(Default)]
+    struct Watch {
+        rows: usize,
+        events: Vec<(usize, Event)>,
+    }
+    impl TelemetrySink for Watch {
+        fn row(&mut self, _row: TelemetryRow) {
+            self.rows += 1;
+        }
+        fn event(&mut self, event: &Event) {
+            self.events.push((self.rows, event.clone()));
+        }
+    }
+    let dir = missions_dir();
+    let file = SimMission::load(&dir.join("pickup-indoor-faults.yaml")).unwrap();
+    let mut watch = Watch::default();
+    let out = run_mission(&file, dir, None, &mut watch, |_| {}).unwrap();
+    // Every event reached the sink when the rows up to its time had, not later: one row per
+    // 20 ms control tick.
+    assert_eq!(watch.events.len(), out.events.len());
+    for ((rows_then, sent), listed) in watch.events.iter().zip(&out.events) {
+        assert_eq!(sent, listed);
+        assert_eq!(*rows_then as f64, (sent.time_s / 0.02).round(), "{sent:?}");
+    }
+    assert_eq!(watch.rows as f64, (out.duration_s / 0.02).round());
+    // Dropping the rows changes no metric; the report streamed during the run is the report
+    // written afterwards from kept rows, byte for byte.
+    let dropped = run_mission(&file, dir, None, &mut Discard, |_| {}).unwrap();
+    let kept = run_sim(&file, None);
+    assert_eq!(Summary::of(&dropped), Summary::of(&kept));
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let mut recorder = RunRecorder::create(a.path()).unwrap();
+    let streamed = run_mission(&file, dir, None, &mut recorder, |_| {}).unwrap();
+    finish_report(recorder, &streamed).unwrap();
+    write_report(b.path(), &kept, &kept.rows).unwrap();
+    for f in [
+        "summary.json",
+        "telemetry.csv",
+        "events.jsonl",
+        "top_view.svg",
+    ] {
+        let x = std::fs::read(a.path().join(f)).unwrap();
+        assert!(!x.is_empty(), "{f}");
+        assert!(x == std::fs::read(b.path().join(f)).unwrap(), "{f} differs");
+    }
 }
 
 #[test]
@@ -154,7 +206,7 @@ fn the_tracking_window_gives_the_full_frame_result() {
         s.perception.roi_tracking = false;
         s.perception.search_every_frames = 1;
     });
-    let whole = run_mission(&spec, missions_dir(), None, |_| {}).unwrap();
+    let whole = run_sim(&spec, None);
     assert_eq!(windowed.outcome, Outcome::Success);
     assert_eq!(whole.outcome, Outcome::Success);
     assert!((windowed.duration_s - whole.duration_s).abs() < 0.2);
@@ -209,7 +261,7 @@ fn a_lost_tag_triggers_a_search_then_recovery() {
             });
         }
     });
-    let out = run_mission(&spec, missions_dir(), None, |_| {}).unwrap();
+    let out = run_sim(&spec, None);
     let kinds: Vec<&str> = out.events.iter().map(|e| e.kind.as_str()).collect();
     let lost = kinds.iter().position(|k| *k == "tag_lost").expect("lost");
     let found = kinds
@@ -225,9 +277,9 @@ fn a_lost_tag_triggers_a_search_then_recovery() {
     assert!(v.roi_hits > 0 && v.roi_hits < v.detections, "{v:?}");
     // Without a search the same start fails with the named reason.
     let spec = spec_from("visual-step-x", |s| s.start.position_m = [2.58, 3.6]);
-    let out = run_mission(&spec, missions_dir(), None, |_| {}).unwrap();
+    let out = run_sim(&spec, None);
     assert_eq!(out.failure_reason, Some(FailureReason::StepFailed));
-    assert!(out.failure_detail.unwrap().contains("tag_lost"));
+    assert!(out.failure_detail.as_ref().unwrap().contains("tag_lost"));
 }
 
 #[test]
@@ -242,7 +294,7 @@ fn a_pickup_miss_resettles_and_retries() {
             from: Some("settle".into()),
         };
     });
-    let out = run_mission(&spec, missions_dir(), None, |_| {}).unwrap();
+    let out = run_sim(&spec, None);
     assert_eq!(out.outcome, Outcome::Failure);
     assert_eq!(out.failure_reason, Some(FailureReason::StepFailed));
     assert!(out
@@ -267,7 +319,7 @@ fn outdoor_pickup_rescues_the_target_in_wind_waves_and_glare() {
     // first capture attempt. Without the smoothed settle criterion none of them settles.
     let spec = SimMission::load(&missions_dir().join("pickup-outdoor.yaml")).unwrap();
     for seed in [1, 2, 3] {
-        let out = run_mission(&spec, missions_dir(), Some(seed), |_| {}).unwrap();
+        let out = run_sim(&spec, Some(seed));
         assert_eq!(
             out.outcome,
             Outcome::Success,
@@ -301,7 +353,7 @@ fn outdoor_pickup_rescues_the_target_in_wind_waves_and_glare() {
             st.exit_ratio = 1.0;
         }
     });
-    let out = run_mission(&raw, missions_dir(), Some(1), |_| {}).unwrap();
+    let out = run_sim(&raw, Some(1));
     assert_eq!(out.outcome, Outcome::Failure);
     let settle = out.steps.iter().find(|s| s.name == "settle").unwrap();
     assert_eq!(settle.outcome, Outcome::Failure, "{:?}", out.failure_detail);
@@ -317,8 +369,8 @@ fn indoor_pickup_needs_no_clarabel_solve_and_matches_clarabel_alone() {
     });
     let mut clarabel = fast.clone();
     clarabel.mission.control.mpc.equality_first = false;
-    let a = run_mission(&fast, missions_dir(), Some(1), |_| {}).unwrap();
-    let b = run_mission(&clarabel, missions_dir(), Some(1), |_| {}).unwrap();
+    let a = run_sim(&fast, Some(1));
+    let b = run_sim(&clarabel, Some(1));
     assert_eq!(a.outcome, Outcome::Success, "{:?}", a.failure_detail);
     assert_eq!(b.outcome, Outcome::Success, "{:?}", b.failure_detail);
     assert!(a.mpc.solves > 500, "{:?}", a.mpc);

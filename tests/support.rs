@@ -203,6 +203,30 @@ fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// A simulated run and the telemetry rows it streamed.
+pub struct Ran {
+    /// The run's output.
+    pub out: quadboat::mission::runner::RunOutput,
+    /// Every row, in order.
+    pub rows: Vec<quadboat::telemetry::TelemetryRow>,
+}
+
+impl std::ops::Deref for Ran {
+    type Target = quadboat::mission::runner::RunOutput;
+    fn deref(&self) -> &Self::Target {
+        &self.out
+    }
+}
+
+/// Runs `file` in the simulator (its missions resolve from `missions/`), keeping the rows.
+pub fn run_sim(file: &quadboat::sim::scenario::SimMission, seed: Option<u64>) -> Ran {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions");
+    let mut rows = Vec::new();
+    let out = quadboat::sim::scenario::run_mission(file, &dir, seed, &mut rows, |_| {})
+        .expect("the mission starts");
+    Ran { out, rows }
+}
+
 #[cfg(test)]
 mod testdata_resolver {
     use super::*;

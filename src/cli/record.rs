@@ -7,6 +7,7 @@ use quadboat::dataset::euroc::{EurocWriter, ImageFormat, SensorYaml};
 use quadboat::dataset::{DatasetSpec, FrameTruth, TagGroundTruth, TagSpec};
 use quadboat::perception::pipeline::PerceptionMode;
 use quadboat::sim::scenario::{run_mission_recording, SimMission};
+use quadboat::telemetry::Discard;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -108,6 +109,7 @@ impl RecordArgs {
             &file,
             &super::run::mission_dir(&self.mission),
             self.seed,
+            &mut Discard,
             |_| {},
             |f| {
                 seen += 1;

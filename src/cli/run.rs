@@ -2,10 +2,12 @@
 
 use anyhow::Context;
 use clap::Args;
-use quadboat::mission::report::write_report;
+use quadboat::mission::report::finish_report;
 use quadboat::mission::runner::Outcome;
-use quadboat::sim::scenario::{run_mission, SimMission};
+use quadboat::mission::runner::{run, Progress};
+use quadboat::sim::scenario::{build, SimMission};
 use quadboat::telemetry::table::{Align, Table};
+use quadboat::telemetry::RunRecorder;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -69,7 +71,14 @@ impl RunArgs {
         let terminal = std::io::stderr().is_terminal();
         let quiet = self.quiet;
         let mut last_line = -1.0f64;
-        let output = run_mission(&file, &mission_dir(&self.mission), self.seed, |p| {
+        let dir = mission_dir(&self.mission);
+        let (plant, start) = build(&file, &dir, self.seed.unwrap_or(spec.seed))
+            .with_context(|| format!("starting {}", self.mission.display()))?;
+        // Created only once the plant is built: input it cannot start with leaves nothing.
+        let existed = out_dir.exists();
+        let mut recorder = RunRecorder::create(&out_dir)
+            .with_context(|| format!("creating the output directory {}", out_dir.display()))?;
+        let progress = |p: &Progress| {
             if quiet {
                 return;
             }
@@ -88,15 +97,21 @@ impl RunArgs {
                     p.time_s, p.step, p.error_m
                 );
             }
-        })
-        .with_context(|| format!("starting {}", self.mission.display()))?;
+        };
+        let output = match run(spec, start, plant, &mut recorder, progress, |_| {}) {
+            Ok(output) => output,
+            Err(e) => {
+                drop(recorder);
+                if !existed {
+                    let _ = std::fs::remove_dir_all(&out_dir);
+                }
+                return Err(e).with_context(|| format!("starting {}", self.mission.display()));
+            }
+        };
         if terminal && !quiet {
             eprintln!();
         }
-        // Created only after the mission has run: input it cannot start with leaves nothing.
-        std::fs::create_dir_all(&out_dir)
-            .with_context(|| format!("creating the output directory {}", out_dir.display()))?;
-        let (summary, _files) = write_report(&out_dir, &output)
+        let (summary, _files) = finish_report(recorder, &output)
             .with_context(|| format!("writing the report into {}", out_dir.display()))?;
 
         let mut stdout = std::io::stdout().lock();

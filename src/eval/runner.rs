@@ -14,6 +14,7 @@ use crate::eval::spec::{mission_from_value, resolve_alias, set_path, Campaign, C
 use crate::mission::report::{write_report, Summary};
 use crate::mission::runner::Outcome;
 use crate::sim::scenario::run_mission;
+use crate::telemetry::{Discard, TelemetryRow, TelemetrySink};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
@@ -244,11 +245,19 @@ fn run_trial(
             ),
         )
     })?;
-    let out = run_mission(&spec, &campaign.mission_dir, Some(seed), |_| {})
+    // Rows are kept only for a run whose report is kept; the metrics need none of them.
+    let mut rows: Vec<TelemetryRow> = Vec::new();
+    let sink: &mut dyn TelemetrySink = if keep_runs.is_some() {
+        &mut rows
+    } else {
+        &mut Discard
+    };
+    let out = run_mission(&spec, &campaign.mission_dir, Some(seed), sink, |_| {})
         .map_err(|e| fail(&parameters, e.to_string()))?;
     if let Some(dir) = keep_runs {
         let dir = dir.join(format!("p{}-t{}", id.point, id.index));
-        write_report(&dir, &out).map_err(|e| EvalError::Report(ReportError::Run(e.to_string())))?;
+        write_report(&dir, &out, &rows)
+            .map_err(|e| EvalError::Report(ReportError::Run(e.to_string())))?;
     }
     let summary = Summary::of(&out);
     Ok(TrialRecord {

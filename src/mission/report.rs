@@ -1,26 +1,13 @@
 //! A run's report: `summary.json` (outcome, steps, metrics), `telemetry.csv`,
 //! `events.jsonl` and the paper's plots, written into the run's output directory.
 
-use crate::mission::runner::{
-    FailureReason, MpcRunStats, Outcome, RunOutput, SettleMetrics, StepRecord,
-};
+pub use crate::mission::metrics::StepMetrics;
+use crate::mission::runner::{FailureReason, MpcRunStats, Outcome, RunOutput};
 use crate::telemetry::plot::{plot_effort, plot_errors, plot_joints, plot_top_view, PlotError};
-use crate::telemetry::stats::{tracking_stats, ErrorStats, TrackingStats};
 use crate::telemetry::writer::{write_json, RunRecorder, WriteError};
 use crate::telemetry::TelemetryRow;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
-
-/// Metrics of one step.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct StepMetrics {
-    /// Pose tracking against the reference (track steps; the lead-in is not scored).
-    pub tracking: Option<TrackingStats>,
-    /// Leg-end tracking error, m (leg_track steps).
-    pub leg_tracking_error_m: Option<ErrorStats>,
-    /// Camera-error MAE and settling times (settle steps that finished).
-    pub settle: Option<SettleMetrics>,
-}
 
 /// One step in the summary.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -71,34 +58,6 @@ pub struct Summary {
     pub metrics: RunMetrics,
 }
 
-fn step_metrics(out: &RunOutput, step: &StepRecord) -> StepMetrics {
-    let rows: Vec<TelemetryRow> = out
-        .rows
-        .iter()
-        .filter(|r| r.step == step.name)
-        .cloned()
-        .collect();
-    let tracking = (step.kind == "track")
-        .then(|| tracking_stats(&rows).ok())
-        .flatten();
-    let leg: Vec<f64> = out
-        .leg_errors
-        .iter()
-        .filter(|(_, s, _)| *s == step.name)
-        .map(|(_, _, e)| *e)
-        .collect();
-    StepMetrics {
-        tracking,
-        leg_tracking_error_m: ErrorStats::from_samples("leg error", &leg).ok(),
-        settle: out
-            .settle
-            .iter()
-            .rev()
-            .find(|(s, _)| *s == step.name)
-            .map(|(_, m)| *m),
-    }
-}
-
 impl Summary {
     /// The summary of a run.
     pub fn of(out: &RunOutput) -> Self {
@@ -119,7 +78,7 @@ impl Summary {
                     duration_s: s.duration_s,
                     retries: s.retries,
                     failure: s.detail.clone(),
-                    metrics: step_metrics(out, s),
+                    metrics: s.metrics.clone(),
                 })
                 .collect(),
             metrics: RunMetrics {
@@ -141,31 +100,56 @@ pub enum ReportError {
     Plot(#[from] PlotError),
 }
 
-/// Writes the data files first (telemetry, events, summary), then the plots, so a plotting
-/// failure loses no data. Returns the summary.
+/// Writes the report of a run whose rows were kept in memory (`rows`, as the run's sink
+/// received them): the data files first (telemetry, events, summary), then the plots, so a
+/// plotting failure loses no data. Returns the summary and the files written.
 ///
 /// # Errors
 /// [`ReportError`] naming the file that could not be written.
-pub fn write_report(dir: &Path, out: &RunOutput) -> Result<(Summary, Vec<PathBuf>), ReportError> {
+pub fn write_report(
+    dir: &Path,
+    out: &RunOutput,
+    rows: &[TelemetryRow],
+) -> Result<(Summary, Vec<PathBuf>), ReportError> {
     let mut recorder = RunRecorder::create(dir)?;
-    for row in &out.rows {
+    for row in rows {
         recorder.record(row.clone())?;
     }
     for e in &out.events {
         recorder.event(e.clone())?;
     }
+    finish_report(recorder, out)
+}
+
+/// Completes the report of a run that streamed into `recorder` (its sink): flushes the
+/// telemetry and events, then writes the summary and the plots. Returns the summary and the
+/// files written.
+///
+/// # Errors
+/// [`ReportError`] naming the file that could not be written, the first failed write of the
+/// run among them.
+pub fn finish_report(
+    mut recorder: RunRecorder,
+    out: &RunOutput,
+) -> Result<(Summary, Vec<PathBuf>), ReportError> {
+    let streamed = recorder.take_sink_error();
     recorder.finish()?;
+    if let Some(e) = streamed {
+        return Err(e.into());
+    }
+    let dir = recorder.dir().to_path_buf();
+    let rows = recorder.rows();
     let summary = Summary::of(out);
-    let mut files = vec![write_json(dir, "summary.json", &summary)?];
+    let mut files = vec![write_json(&dir, "summary.json", &summary)?];
     files.push(dir.join("telemetry.csv"));
     files.push(dir.join("events.jsonl"));
     let mut plots = vec![
-        plot_top_view(dir, &out.scene, &out.rows)?,
-        plot_errors(dir, &out.rows)?,
-        plot_effort(dir, &out.rows)?,
+        plot_top_view(&dir, &out.scene, rows)?,
+        plot_errors(&dir, rows)?,
+        plot_effort(&dir, rows)?,
     ];
-    let legs_moved = out.rows.first().zip(out.rows.last()).is_some_and(|(a, _)| {
-        out.rows.iter().any(|r| {
+    let legs_moved = rows.first().is_some_and(|a| {
+        rows.iter().any(|r| {
             r.joints_rad
                 .iter()
                 .flatten()
@@ -174,7 +158,7 @@ pub fn write_report(dir: &Path, out: &RunOutput) -> Result<(Summary, Vec<PathBuf
         })
     });
     if legs_moved {
-        plots.push(plot_joints(dir, &out.rows)?);
+        plots.push(plot_joints(&dir, rows)?);
     }
     for p in plots {
         files.push(p.png);

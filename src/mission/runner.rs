@@ -1,7 +1,8 @@
 //! The run loop: a fixed-step scheduler that closes the loop through any [`Plant`]: it reads
 //! the sensors into the engine (pose filter, joint encoders, payload switch, camera pipeline),
-//! checks the failsafes, ticks the current step, ticks the control stack, actuates, records
-//! the tick and decides what comes next.
+//! checks the failsafes, ticks the current step, ticks the control stack, actuates, streams
+//! the tick's telemetry row and events into the run's [`TelemetrySink`] (keeping only the
+//! samples the step metrics need, [`crate::mission::metrics`]) and decides what comes next.
 //!
 //! Rates: the step logic and the control stack at `control.control_rate_hz` (50 Hz), the MPC
 //! every `control.mpc.ts_s` (10 Hz) inside the stack; the sensors deliver at their own rates
@@ -24,18 +25,22 @@ use crate::mission::control_stack::{
 };
 use crate::mission::engine::Engine;
 use crate::mission::failsafe::{Failsafes, Verdict};
+use crate::mission::metrics::{MetricsRecorder, StepMetrics};
 use crate::mission::motion::Motion;
 use crate::mission::spec::{MissionSpec, OnFailure};
-use crate::mission::steps::{self, SettleTargets, Step, StepError, Tick};
+use crate::mission::steps::{self, Step, StepError, Tick};
 use crate::model::{Period, Pose2, Posture, SimTime, VehicleParams};
 use crate::perception::pipeline::{body_error, FrameResult, VisionStats};
 use crate::plant::faults::Stream;
 use crate::plant::{
     BodyPart, CaptureTruth, Commands, ContactTruth, ContactWith, Plant, TruthEvent,
 };
-use crate::telemetry::{Event, EventKind, Scene, TelemetryRow};
+use crate::telemetry::stats::ErrorStats;
+use crate::telemetry::{Event, EventKind, Scene, TelemetryRow, TelemetrySink};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
+
+pub use crate::mission::metrics::SettleMetrics;
 
 /// An error that prevents a run from starting.
 #[derive(Debug, thiserror::Error)]
@@ -121,6 +126,8 @@ pub struct StepRecord {
     pub retries: u32,
     /// Why it failed, when it did.
     pub detail: Option<String>,
+    /// Its metrics (tracking, settling, leg-end errors), once the run is over.
+    pub metrics: StepMetrics,
 }
 
 /// MPC statistics of a run.
@@ -160,8 +167,6 @@ pub struct RunOutput {
     pub mpc: MpcRunStats,
     /// Failures of the control stack.
     pub control_faults: ControlFaults,
-    /// One row per control tick.
-    pub rows: Vec<TelemetryRow>,
     /// Step transitions and notable events.
     pub events: Vec<Event>,
     /// Leg-end tracking errors `(time_s, step, error_m)` of `leg_track` steps.
@@ -186,15 +191,6 @@ pub struct Progress {
     pub error_m: f64,
 }
 
-/// Settling metrics of a settle step: errors relative to the wanted offset.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct SettleMetrics {
-    /// Mean absolute error `[x, y, psi]` over the step (m, m, rad).
-    pub mae: [f64; 3],
-    /// Time from the step's start after which each axis stayed within tolerance, s.
-    pub settling_time_s: [Option<f64>; 3],
-}
-
 /// Where a run starts, and what it is called.
 #[derive(Debug, Clone)]
 pub struct RunStart {
@@ -210,8 +206,9 @@ pub struct RunStart {
     pub scene: Scene,
 }
 
-/// Runs `spec` on `plant`. `progress` is called about once per second of mission time;
-/// `after_tick` after every control tick (to take recorded frames out of a simulator, say).
+/// Runs `spec` on `plant`. Every tick's telemetry row and every event go to `sink` as they
+/// are made; `progress` is called about once per second of mission time; `after_tick` after
+/// every control tick (to take recorded frames out of a simulator, say).
 ///
 /// # Errors
 /// [`RunError`] when the controllers cannot be built. A mission that starts always returns
@@ -220,6 +217,7 @@ pub fn run<P: Plant>(
     spec: &MissionSpec,
     start: RunStart,
     plant: P,
+    sink: &mut dyn TelemetrySink,
     mut progress: impl FnMut(&Progress),
     mut after_tick: impl FnMut(&mut P),
 ) -> Result<RunOutput, RunError> {
@@ -242,7 +240,9 @@ pub fn run<P: Plant>(
         now: SimTime::ZERO,
         next_progress: SimTime::ZERO,
         records: spec.steps.iter().map(StepRecord::new).collect(),
-        rows: Vec::new(),
+        sink,
+        events_sent: 0,
+        metrics: MetricsRecorder::new(spec),
         settle: Vec::new(),
         truth_events_seen: 0,
         bumps: Vec::new(),
@@ -278,6 +278,7 @@ impl StepRecord {
             duration_s: 0.0,
             retries: 0,
             detail: None,
+            metrics: StepMetrics::default(),
         }
     }
 }
@@ -291,6 +292,12 @@ struct Current {
 /// A run in progress.
 struct Run<'a, P> {
     spec: &'a MissionSpec,
+    /// Where the rows and events go.
+    sink: &'a mut dyn TelemetrySink,
+    /// Events already handed to the sink.
+    events_sent: usize,
+    /// The samples of the steps' metrics.
+    metrics: MetricsRecorder,
     plant: P,
     engine: Engine<'a>,
     control: ControlStack,
@@ -299,7 +306,6 @@ struct Run<'a, P> {
     now: SimTime,
     next_progress: SimTime,
     records: Vec<StepRecord>,
-    rows: Vec<TelemetryRow>,
     settle: Vec<(String, SettleMetrics)>,
     /// Events of the truth channel already turned into run events.
     truth_events_seen: usize,
@@ -329,7 +335,9 @@ impl<P: Plant> Run<'_, P> {
             Some(&step.name),
             step.kind().to_string(),
         );
-        match steps::start(step, &mut self.engine, now) {
+        let started = steps::start(step, &mut self.engine, now);
+        self.send_events();
+        match started {
             Ok(s) => {
                 self.current = Some(Current {
                     step: s,
@@ -378,9 +386,11 @@ impl<P: Plant> Run<'_, P> {
             let record = &mut self.records[self.step_index];
             record.duration_s += (self.now.0 - started.0) as f64 / 1e9;
             record.detail = Some(detail);
+            self.send_events();
             return true;
         }
         self.transition(tick);
+        self.send_events();
         true
     }
 
@@ -565,8 +575,17 @@ impl<P: Plant> Run<'_, P> {
                     .map_or(0.0, |e| Vector2::new(e[0], e[1]).norm()),
             });
         }
-        self.rows.push(row);
+        self.metrics.observe(self.step_index, &row);
+        self.sink.row(row);
         self.truth_events();
+    }
+
+    /// Hands the events not yet sent to the sink.
+    fn send_events(&mut self) {
+        for event in &self.engine.events[self.events_sent..] {
+            self.sink.event(event);
+        }
+        self.events_sent = self.engine.events.len();
     }
 
     /// The truth channel's new events (contacts, captures judged), as events for the report.
@@ -636,7 +655,7 @@ impl<P: Plant> Run<'_, P> {
             Tick::Running => {}
             Tick::Done => {
                 if let Some(targets) = current.step.settle_targets() {
-                    let m = settle_metrics_of(&self.rows, &step.name, started, &targets);
+                    let m = self.metrics.settle(self.step_index, started, &targets);
                     self.settle.push((step.name.clone(), m));
                 }
                 let record = &mut self.records[self.step_index];
@@ -698,6 +717,29 @@ impl<P: Plant> Run<'_, P> {
         }
     }
 
+    /// Step `index`'s metrics: its tracking errors, its leg-end errors and the settle
+    /// metrics of its last finished run.
+    fn step_metrics(&self, index: usize) -> StepMetrics {
+        let name = &self.records[index].name;
+        let leg: Vec<f64> = self
+            .engine
+            .leg_errors
+            .iter()
+            .filter(|(_, s, _)| s == name)
+            .map(|(_, _, e)| *e)
+            .collect();
+        StepMetrics {
+            tracking: self.metrics.tracking(index),
+            leg_tracking_error_m: ErrorStats::from_samples("leg error", &leg).ok(),
+            settle: self
+                .settle
+                .iter()
+                .rev()
+                .find(|(s, _)| s == name)
+                .map(|(_, m)| *m),
+        }
+    }
+
     /// The run's output.
     fn finish(mut self, seed: u64, scene: Scene) -> RunOutput {
         let stats = *self.control.mpc().stats();
@@ -707,7 +749,14 @@ impl<P: Plant> Run<'_, P> {
             .map_or("success".to_string(), |f| f.1.clone());
         self.engine
             .event(self.now, EventKind::MissionEnd, None, end);
+        self.send_events();
         let vision = self.engine.vision_stats();
+        let metrics: Vec<StepMetrics> = (0..self.records.len())
+            .map(|i| self.step_metrics(i))
+            .collect();
+        for (record, m) in self.records.iter_mut().zip(metrics) {
+            record.metrics = m;
+        }
         RunOutput {
             mission: self.spec.name.clone(),
             seed,
@@ -731,7 +780,6 @@ impl<P: Plant> Run<'_, P> {
                 max_iterations: stats.max_iterations,
             },
             control_faults: self.control.faults(),
-            rows: self.rows,
             events: self.engine.events,
             leg_errors: self.engine.leg_errors,
             settle: self.settle,
@@ -770,44 +818,4 @@ fn capture_event(c: &CaptureTruth) -> (EventKind, String) {
         None => "no free target to take hold of".to_string(),
     };
     (EventKind::CaptureJudged, detail)
-}
-
-/// Settling metrics from the rows of a settle step.
-fn settle_metrics_of(
-    rows: &[TelemetryRow],
-    step: &str,
-    started: SimTime,
-    targets: &SettleTargets,
-) -> SettleMetrics {
-    let t0 = started.as_secs_f64();
-    let offset = targets.offset;
-    let samples: Vec<(f64, [f64; 3])> = rows
-        .iter()
-        .filter(|r| r.step == step)
-        .filter_map(|r| {
-            r.target_error_body
-                .map(|e| (r.time_s - t0, [e[0] - offset[0], e[1] - offset[1], e[2]]))
-        })
-        .collect();
-    let times: Vec<f64> = samples.iter().map(|s| s.0).collect();
-    let mut mae = [0.0; 3];
-    let mut settling = [None; 3];
-    for axis in 0..3 {
-        let e: Vec<f64> = samples.iter().map(|s| s.1[axis]).collect();
-        if !e.is_empty() {
-            mae[axis] = e.iter().map(|x| x.abs()).sum::<f64>() / e.len() as f64;
-        }
-        settling[axis] = crate::telemetry::stats::settling_time_s(
-            &times,
-            &e,
-            targets.tolerance[axis],
-            targets.dwell_s,
-        )
-        .ok()
-        .flatten();
-    }
-    SettleMetrics {
-        mae,
-        settling_time_s: settling,
-    }
 }

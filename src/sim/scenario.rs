@@ -23,7 +23,7 @@ use crate::sim::geometry::Obb;
 use crate::sim::plant::{CaptureParams, SimParams, SimPlant};
 use crate::sim::sensors::PoseFixParams;
 use crate::sim::world::{Boundary, Obstacle, TargetParams, WorldParams, Zone};
-use crate::telemetry::Scene;
+use crate::telemetry::{Scene, TelemetrySink};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -221,7 +221,8 @@ pub fn build(
 }
 
 /// Runs a mission in the simulator. `mission_dir` resolves relative paths; `seed` overrides
-/// the mission's; `progress` is called about once per simulated second.
+/// the mission's; the telemetry streams into `sink`; `progress` is called about once per
+/// simulated second.
 ///
 /// # Errors
 /// [`RunError`] when the run cannot start (bad vehicle file, invalid parameters). A mission
@@ -230,11 +231,12 @@ pub fn run_mission(
     file: &SimMission,
     mission_dir: &Path,
     seed: Option<u64>,
+    sink: &mut dyn TelemetrySink,
     progress: impl FnMut(&Progress),
 ) -> Result<RunOutput, RunError> {
     let spec = &file.mission;
     let (plant, start) = build(file, mission_dir, seed.unwrap_or(spec.seed))?;
-    run(spec, start, plant, progress, |_| {})
+    run(spec, start, plant, sink, progress, |_| {})
 }
 
 /// [`run_mission`], handing each whole rendered camera frame (rendered perception mode)
@@ -246,13 +248,14 @@ pub fn run_mission_recording(
     file: &SimMission,
     mission_dir: &Path,
     seed: Option<u64>,
+    sink: &mut dyn TelemetrySink,
     progress: impl FnMut(&Progress),
     mut on_frame: impl FnMut(RecordedFrame),
 ) -> Result<RunOutput, RunError> {
     let spec = &file.mission;
     let (mut plant, start) = build(file, mission_dir, seed.unwrap_or(spec.seed))?;
     plant.inner_mut().record_frames();
-    run(spec, start, plant, progress, |p| {
+    run(spec, start, plant, sink, progress, |p| {
         if let Some(frame) = p.inner_mut().take_recorded_frame() {
             on_frame(frame);
         }

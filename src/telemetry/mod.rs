@@ -1,9 +1,10 @@
-//! Output for people and machines: terminal tables, the run recorder with its CSV and JSON
-//! Lines files, summary JSON, the statistics of the paper's error table, and the paper's
+//! Output for people and machines: terminal tables, the sink a run streams its telemetry into,
+//! the run recorder with its CSV and JSON Lines files, summary JSON, the statistics of the paper's error table, and the paper's
 //! plots as PNG and SVG.
 
 pub mod plot;
 pub mod record;
+pub mod sink;
 pub mod stats;
 pub mod table;
 pub mod writer;
@@ -12,6 +13,7 @@ pub use plot::{
     plot_effort, plot_errors, plot_joints, plot_top_view, PlotError, PlotFiles, PlotSize,
 };
 pub use record::{Event, EventKind, Scene, TelemetryRow};
+pub use sink::{Discard, TelemetrySink};
 pub use stats::{
     control_effort, settling_time_s, tracking_errors, tracking_stats, ErrorStats, StatsError,
     TrackingErrors, TrackingStats,

@@ -179,15 +179,23 @@ pub struct TrackingErrors {
 pub fn tracking_errors(rows: &[TelemetryRow]) -> TrackingErrors {
     let mut out = TrackingErrors::default();
     for row in rows {
-        if let Some(reference) = row.reference {
-            out.time_s.push(row.time_s);
-            out.distance_m
-                .push((row.pose[0] - reference[0]).hypot(row.pose[1] - reference[1]));
-            // Signed and wrapped: the paper's heading minima are negative, so it is not |e|.
-            out.heading_rad.push(wrap_angle(row.pose[2] - reference[2]));
-        }
+        out.push(row);
     }
     out
+}
+
+impl TrackingErrors {
+    /// Adds the errors of `row` when it has a reference.
+    pub fn push(&mut self, row: &TelemetryRow) {
+        if let Some(reference) = row.reference {
+            self.time_s.push(row.time_s);
+            self.distance_m
+                .push((row.pose[0] - reference[0]).hypot(row.pose[1] - reference[1]));
+            // Signed and wrapped: the paper's heading minima are negative, so it is not |e|.
+            self.heading_rad
+                .push(wrap_angle(row.pose[2] - reference[2]));
+        }
+    }
 }
 
 /// Tracking summary of a run, the two halves of a row of the paper's tab:track_error plus
@@ -210,13 +218,22 @@ pub struct TrackingStats {
 /// [`StatsError::Empty`] when no row has a reference, [`StatsError::NonFinite`] when a pose
 /// or reference is not finite.
 pub fn tracking_stats(rows: &[TelemetryRow]) -> Result<TrackingStats, StatsError> {
-    let e = tracking_errors(rows);
-    Ok(TrackingStats {
-        distance_error_m: ErrorStats::from_samples("distance error", &e.distance_m)?,
-        heading_error_rad: ErrorStats::from_samples("heading error", &e.heading_rad)?,
-        distance_mae_m: mean_absolute(&e.distance_m)?,
-        heading_mae_rad: mean_absolute(&e.heading_rad)?,
-    })
+    TrackingStats::of(&tracking_errors(rows))
+}
+
+impl TrackingStats {
+    /// The statistics of collected tracking errors.
+    ///
+    /// # Errors
+    /// As [`tracking_stats`].
+    pub fn of(e: &TrackingErrors) -> Result<Self, StatsError> {
+        Ok(Self {
+            distance_error_m: ErrorStats::from_samples("distance error", &e.distance_m)?,
+            heading_error_rad: ErrorStats::from_samples("heading error", &e.heading_rad)?,
+            distance_mae_m: mean_absolute(&e.distance_m)?,
+            heading_mae_rad: mean_absolute(&e.heading_rad)?,
+        })
+    }
 }
 
 /// Control effort of each row, `sum_i f_i^2` over the four thrusts, N^2 (the quantity of the

@@ -13,6 +13,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 use super::record::{Event, TelemetryRow};
+use super::sink::TelemetrySink;
 
 /// File name of the per-tick table inside the output directory.
 pub const TELEMETRY_CSV: &str = "telemetry.csv";
@@ -146,6 +147,8 @@ pub struct RunRecorder {
     events: Vec<Event>,
     /// Reused cell buffer, so a row costs no allocation beyond its strings' growth.
     cells: Vec<String>,
+    /// The first write error met while recording as a [`TelemetrySink`].
+    sink_error: Option<WriteError>,
 }
 
 impl RunRecorder {
@@ -189,6 +192,7 @@ impl RunRecorder {
             rows: Vec::new(),
             events: Vec::new(),
             cells: Vec::with_capacity(COLUMN_COUNT),
+            sink_error: None,
         })
     }
 
@@ -264,6 +268,29 @@ impl RunRecorder {
     /// Every event recorded so far, in order.
     pub fn events(&self) -> &[Event] {
         &self.events
+    }
+}
+
+/// Streams a run as it goes. A failed write does not stop the run: the row or event is kept
+/// in memory all the same, and the first error waits in [`RunRecorder::take_sink_error`].
+impl TelemetrySink for RunRecorder {
+    fn row(&mut self, row: TelemetryRow) {
+        if let Err(e) = self.record(row) {
+            self.sink_error.get_or_insert(e);
+        }
+    }
+
+    fn event(&mut self, event: &Event) {
+        if let Err(e) = RunRecorder::event(self, event.clone()) {
+            self.sink_error.get_or_insert(e);
+        }
+    }
+}
+
+impl RunRecorder {
+    /// The first write error met while recording as a sink, if any.
+    pub fn take_sink_error(&mut self) -> Option<WriteError> {
+        self.sink_error.take()
     }
 }
 

@@ -1,0 +1,136 @@
+//! Per-step metrics, computed while the run's rows stream past to the telemetry sink: the
+//! pose tracking errors of `track` steps, the camera errors of `settle` steps and the leg-end
+//! errors of `leg_track` steps. Only the samples a metric needs are kept, per step; the rows
+//! themselves are the sink's.
+//!
+//! A step's samples are the rows recorded under its own name (a phase label such as a track's
+//! lead-in is not scored), over all its runs.
+
+use crate::mission::spec::{MissionSpec, StepAction};
+use crate::mission::steps::SettleTargets;
+use crate::model::SimTime;
+use crate::telemetry::stats::{ErrorStats, TrackingErrors, TrackingStats};
+use crate::telemetry::TelemetryRow;
+use serde::Serialize;
+
+/// Settling metrics of a settle step: errors relative to the wanted offset.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SettleMetrics {
+    /// Mean absolute error `[x, y, psi]` over the step (m, m, rad).
+    pub mae: [f64; 3],
+    /// Time from the step's start after which each axis stayed within tolerance, s.
+    pub settling_time_s: [Option<f64>; 3],
+}
+
+/// Metrics of one step.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct StepMetrics {
+    /// Pose tracking against the reference (track steps; the lead-in is not scored).
+    pub tracking: Option<TrackingStats>,
+    /// Leg-end tracking error, m (leg_track steps).
+    pub leg_tracking_error_m: Option<ErrorStats>,
+    /// Camera-error MAE and settling times (settle steps that finished).
+    pub settle: Option<SettleMetrics>,
+}
+
+/// What a step's metric needs of its rows.
+#[derive(Debug, Clone, Default)]
+enum Samples {
+    /// Nothing.
+    #[default]
+    None,
+    /// The pose against the reference (track steps).
+    Tracking(TrackingErrors),
+    /// The tracked target's body-frame error at each time, s (settle steps).
+    Camera(Vec<(f64, [f64; 3])>),
+}
+
+/// The samples of every step of a run, gathered row by row.
+#[derive(Debug, Clone)]
+pub struct MetricsRecorder {
+    names: Vec<String>,
+    samples: Vec<Samples>,
+}
+
+impl MetricsRecorder {
+    /// An empty recorder for the steps of `spec`.
+    pub fn new(spec: &MissionSpec) -> Self {
+        let samples = spec
+            .steps
+            .iter()
+            .map(|s| match s.action {
+                StepAction::Track(_) => Samples::Tracking(TrackingErrors::default()),
+                StepAction::Settle(_) => Samples::Camera(Vec::new()),
+                _ => Samples::None,
+            })
+            .collect();
+        Self {
+            names: spec.steps.iter().map(|s| s.name.clone()).collect(),
+            samples,
+        }
+    }
+
+    /// Takes what step `index`'s metric needs of `row`, a row recorded while it ran.
+    pub fn observe(&mut self, index: usize, row: &TelemetryRow) {
+        if row.step != self.names[index] {
+            return;
+        }
+        match &mut self.samples[index] {
+            Samples::None => {}
+            Samples::Tracking(e) => e.push(row),
+            Samples::Camera(e) => {
+                if let Some(error) = row.target_error_body {
+                    e.push((row.time_s, error));
+                }
+            }
+        }
+    }
+
+    /// The settle metrics of step `index`, which started at `started` (the run that
+    /// finished), against `targets`.
+    pub fn settle(&self, index: usize, started: SimTime, targets: &SettleTargets) -> SettleMetrics {
+        let Samples::Camera(samples) = &self.samples[index] else {
+            return settle_metrics(&[], targets);
+        };
+        let t0 = started.as_secs_f64();
+        let offset = targets.offset;
+        let relative: Vec<(f64, [f64; 3])> = samples
+            .iter()
+            .map(|(t, e)| (t - t0, [e[0] - offset[0], e[1] - offset[1], e[2]]))
+            .collect();
+        settle_metrics(&relative, targets)
+    }
+
+    /// The tracking statistics of step `index` (track steps with a reference sample).
+    pub fn tracking(&self, index: usize) -> Option<TrackingStats> {
+        match &self.samples[index] {
+            Samples::Tracking(e) => TrackingStats::of(e).ok(),
+            _ => None,
+        }
+    }
+}
+
+/// MAE and settling time of each axis of `samples` (time from the step's start, error).
+fn settle_metrics(samples: &[(f64, [f64; 3])], targets: &SettleTargets) -> SettleMetrics {
+    let times: Vec<f64> = samples.iter().map(|s| s.0).collect();
+    let mut mae = [0.0; 3];
+    let mut settling = [None; 3];
+    for axis in 0..3 {
+        let e: Vec<f64> = samples.iter().map(|s| s.1[axis]).collect();
+        if !e.is_empty() {
+            mae[axis] = e.iter().map(|x| x.abs()).sum::<f64>() / e.len() as f64;
+        }
+        settling[axis] = crate::telemetry::stats::settling_time_s(
+            &times,
+            &e,
+            targets.tolerance[axis],
+            targets.dwell_s,
+        )
+        .ok()
+        .flatten();
+    }
+    SettleMetrics {
+        mae,
+        settling_time_s: settling,
+    }
+}
