@@ -304,4 +304,34 @@ fn the_fault_mission_recovers_from_its_faults() {
     assert_eq!(count("retry"), 1);
     let settle = out.steps.iter().find(|s| s.name == "settle").unwrap();
     assert_eq!(settle.retries, 1);
+    // The settle is scored on its retry, the run that settled: its settling times fall
+    // inside that run (not before it, from the failed run's samples), and its errors are the
+    // retry's rows' errors.
+    let retry_start = out
+        .events
+        .iter()
+        .filter(|e| e.kind == "step_started" && e.step.as_deref() == Some("settle"))
+        .nth(1)
+        .unwrap()
+        .time_s;
+    let retry_end = out
+        .events
+        .iter()
+        .find(|e| e.kind == "step_done" && e.step.as_deref() == Some("settle"))
+        .unwrap()
+        .time_s;
+    let m = settle.metrics.settle.expect("settle metrics");
+    for t in m.settling_time_s {
+        let t = t.expect("settled on every axis");
+        assert!(t >= 0.0 && t <= retry_end - retry_start, "{m:?}");
+    }
+    let errors: Vec<[f64; 3]> = out
+        .rows
+        .iter()
+        .filter(|r| r.step == "settle" && r.time_s > retry_start + 1e-9)
+        .filter_map(|r| r.target_error_body)
+        .collect();
+    // y: the wanted offset across is zero.
+    let mae_y = errors.iter().map(|e| e[1].abs()).sum::<f64>() / errors.len() as f64;
+    assert!((m.mae[1] - mae_y).abs() < 1e-12, "{} vs {mae_y}", m.mae[1]);
 }

@@ -4,7 +4,8 @@
 //! themselves are the sink's.
 //!
 //! A step's samples are the rows recorded under its own name (a phase label such as a track's
-//! lead-in is not scored), over all its runs.
+//! lead-in is not scored) during its last run: a step run again (a retry, a `goto` back)
+//! starts its samples afresh, so a settle that succeeds on its retry is scored on that retry.
 
 use crate::mission::spec::{MissionSpec, StepAction};
 use crate::mission::steps::SettleTargets;
@@ -67,6 +68,15 @@ impl MetricsRecorder {
         Self {
             names: spec.steps.iter().map(|s| s.name.clone()).collect(),
             samples,
+        }
+    }
+
+    /// Step `index` starts (again): its samples so far are dropped.
+    pub fn started(&mut self, index: usize) {
+        match &mut self.samples[index] {
+            Samples::None => {}
+            Samples::Tracking(e) => *e = TrackingErrors::default(),
+            Samples::Camera(e) => e.clear(),
         }
     }
 

@@ -335,6 +335,7 @@ impl<P: Plant> Run<'_, P> {
             Some(&step.name),
             step.kind().to_string(),
         );
+        self.metrics.started(self.step_index);
         let started = steps::start(step, &mut self.engine, now);
         self.send_events();
         match started {
