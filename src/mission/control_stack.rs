@@ -1,11 +1,11 @@
 //! The movement and joint controllers of a run, as one component with one `tick`: the MPC
 //! at its own rate turns the reference horizon into a body-velocity command, the velocity
-//! loops turn that into a wrench, the thrust allocation (rebuilt from the joint encoders when
-//! the posture changes) into thruster duty cycles, and the joint position loops turn the joint
+//! loops turn that into a wrench, the thrust allocation (updated in place from the joint
+//! encoders when the posture changes) into thruster duty cycles, and the joint position loops turn the joint
 //! targets into joint rates.
 //!
 //! Failures are counted, not hidden: an MPC step that falls back or fails, an allocator that
-//! cannot be rebuilt for a posture (the previous one is kept) and an allocation that fails
+//! cannot be updated for a posture (the previous layout is kept) and an allocation that fails
 //! (the thrusters get zero for that tick).
 
 use crate::control::allocation::pwm::duty_from_thrust;
@@ -25,7 +25,7 @@ use serde::Serialize;
 pub struct ControlFaults {
     /// MPC steps that returned an error (the velocity command went to zero).
     pub mpc_errors: u64,
-    /// Allocator rebuilds that failed for a new posture (the previous allocator was kept).
+    /// Allocator updates that failed for a new posture (the previous layout was kept).
     pub allocator_rebuild_failures: u64,
     /// Allocations that failed (zero thrust for that tick).
     pub allocation_failures: u64,
@@ -225,17 +225,15 @@ impl ControlStack {
         }
     }
 
-    /// Rebuilds the allocator when the encoders show a new posture.
+    /// Updates the allocator in place when the encoders show a new posture; a layout it
+    /// refuses is counted and the previous one kept.
     fn update_allocator(&mut self, encoders: &Posture, vehicle: &VehicleParams) {
         if *encoders == self.allocator_posture {
             return;
         }
         let layout = ThrusterLayout::from_kinematics(vehicle, encoders);
-        match Allocator::new(&layout, &vehicle.thruster, &AllocatorSettings::default()) {
-            Ok(a) => {
-                self.allocator = a;
-                self.allocator_posture = *encoders;
-            }
+        match self.allocator.set_layout(&layout) {
+            Ok(()) => self.allocator_posture = *encoders,
             Err(_) => self.faults.allocator_rebuild_failures += 1,
         }
     }
@@ -257,5 +255,60 @@ impl ControlStack {
             });
             LegJoints::new(r[0], r[1], r[2], r[3])
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stack(vehicle: &VehicleParams, posture: &Posture) -> ControlStack {
+        let period = Period::from_hz(50.0).unwrap();
+        ControlStack::new(&ControlSpec::default(), vehicle, posture, period).unwrap()
+    }
+
+    /// One tick asking for a body velocity from rest, with the encoders reading `encoders`.
+    fn thrust_after_tick(
+        s: &mut ControlStack,
+        vehicle: &VehicleParams,
+        encoders: &Posture,
+    ) -> [f64; 4] {
+        let demand = VelocityDemand::Direct(Twist2::new(0.2, 0.1, 0.3));
+        let input = ControlInput {
+            demand: &demand,
+            pose: &Pose2::default(),
+            twist: &Twist2::default(),
+            encoders,
+            joint_target: encoders,
+            vehicle,
+        };
+        s.tick(SimTime::ZERO, &input, |_| Vec::new());
+        s.thrust_n()
+    }
+
+    #[test]
+    fn the_allocator_follows_the_encoders_and_keeps_its_layout_when_they_make_no_sense() {
+        let vehicle = VehicleParams::default();
+        let fully = Posture::fully_actuated();
+        let under = Posture::underactuated(&vehicle.propulsion.zeta_rad);
+        // Started fully actuated, the encoders then read the underactuated posture: the
+        // thrust is that of a stack started underactuated.
+        let mut moved = stack(&vehicle, &fully);
+        let thrust = thrust_after_tick(&mut moved, &vehicle, &under);
+        let expected = thrust_after_tick(&mut stack(&vehicle, &under), &vehicle, &under);
+        assert_eq!(thrust, expected);
+        assert_ne!(
+            thrust,
+            thrust_after_tick(&mut stack(&vehicle, &fully), &vehicle, &fully)
+        );
+        assert_eq!(moved.faults().allocator_rebuild_failures, 0);
+        // Encoders reading NaN give no layout: counted, and the last good one allocates.
+        let mut broken = under;
+        broken.legs[2].hee_rad = f64::NAN;
+        let mut s = stack(&vehicle, &under);
+        let thrust = thrust_after_tick(&mut s, &vehicle, &broken);
+        assert_eq!(s.faults().allocator_rebuild_failures, 1);
+        assert_eq!(s.faults().allocation_failures, 0);
+        assert_eq!(thrust, expected);
     }
 }

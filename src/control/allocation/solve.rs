@@ -60,6 +60,7 @@ pub struct Allocator {
     null_dim: usize,
     max_forward_n: f64,
     max_reverse_n: f64,
+    settings: AllocatorSettings,
 }
 
 impl Allocator {
@@ -89,9 +90,39 @@ impl Allocator {
     ) -> Result<Self, AllocationError> {
         limits.validate().map_err(|e| e.within("thruster"))?;
         settings.validate()?;
+        let mut allocator = Self {
+            e: Matrix3x4::zeros(),
+            pinv: Matrix4x3::zeros(),
+            null_basis: [Vector4::zeros(); 4],
+            null_dim: 0,
+            max_forward_n: limits.max_forward_n,
+            max_reverse_n: limits.max_reverse_n,
+            settings: settings.clone(),
+        };
+        allocator.set_matrix(e)?;
+        Ok(allocator)
+    }
+
+    /// Replaces the layout (a new posture) in place: the thruster limits and settings stay,
+    /// the decomposition is redone for the new mapping matrix. The result is the allocator
+    /// [`Allocator::new`] would build for `layout`.
+    ///
+    /// # Errors
+    /// As [`Allocator::set_matrix`]; the allocator is then unchanged.
+    pub fn set_layout(&mut self, layout: &ThrusterLayout) -> Result<(), AllocationError> {
+        self.set_matrix(&layout.mapping_matrix())
+    }
+
+    /// Replaces the mapping matrix `E` in place (see [`Allocator::set_layout`]).
+    ///
+    /// # Errors
+    /// [`AllocationError::Settings`] for a matrix with a non-finite entry or one that cannot
+    /// be decomposed; the allocator is then unchanged.
+    pub fn set_matrix(&mut self, e: &Matrix3x4<f64>) -> Result<(), AllocationError> {
         if let Some(bad) = e.iter().find(|v| !v.is_finite()) {
             return Err(RangeError::new("mapping_matrix", bad, "finite entries").into());
         }
+        let settings = &self.settings;
         let sqrt_w = Vector3::from(settings.wrench_weights).map(f64::sqrt);
         // Pad W^1/2 E with a zero row so that the SVD of the square matrix yields a full
         // orthonormal basis of R^4, null space included.
@@ -130,14 +161,11 @@ impl Allocator {
                 pinv[(r, c)] = pinv_padded[(r, c)] * sqrt_w[c];
             }
         }
-        Ok(Self {
-            e: *e,
-            pinv,
-            null_basis,
-            null_dim,
-            max_forward_n: limits.max_forward_n,
-            max_reverse_n: limits.max_reverse_n,
-        })
+        self.e = *e;
+        self.pinv = pinv;
+        self.null_basis = null_basis;
+        self.null_dim = null_dim;
+        Ok(())
     }
 
     /// The mapping matrix `E`.
@@ -377,6 +405,26 @@ mod tests {
         assert!((x[0] - 1.0).abs() < 1e-15 && (x[1] - 2.0).abs() < 1e-15);
         let mut m = [[1.0; 5]; 5];
         assert!(solve_small(&mut m, &mut [1.0; 5], 2).is_none());
+    }
+
+    #[test]
+    fn a_layout_set_in_place_is_the_allocator_built_for_it() {
+        let g = PropulsionGeometry::default();
+        let under = ThrusterLayout::paper(&g, &Posture::underactuated(&g.zeta_rad));
+        let fresh =
+            Allocator::new(&under, &ThrusterParams::default(), &Default::default()).unwrap();
+        let mut a = fully();
+        a.set_layout(&under).unwrap();
+        assert_eq!(a, fresh);
+        // The underactuated layout really is another allocator: fewer wrench directions.
+        assert_ne!(a, fully());
+        assert_eq!(a.rank(), 2);
+        // A matrix that cannot be an allocation is refused and the allocator kept.
+        let mut bad = *fully().matrix();
+        bad[(2, 1)] = f64::NAN;
+        let err = a.set_matrix(&bad).unwrap_err();
+        assert!(matches!(err, AllocationError::Settings(_)), "{err:?}");
+        assert_eq!(a, fresh);
     }
 
     #[test]
