@@ -3,10 +3,12 @@
 //! A mission names the vehicle, what it knows of its world (the shore zone and the targets by
 //! their tags: [`ArenaSpec`]), the pose fix rate, the controller settings, where it starts and
 //! the steps it sequences. The same file may describe a simulated world (boundary,
-//! environment, obstacles, the targets' bodies, the fix's noise); those keys are the
-//! simulator's to read ([`crate::sim::scenario::Scenario`]), and this module skips them. Every step has a `name`, an optional
-//! `timeout_s`, what to do `on_failure` (`abort`, `{retry: {times, from}}` or `{goto: step}`)
-//! and exactly one action key (`approach`, `track`, `posture`, `leg_track`, `teleop`, `wait`).
+//! environment, obstacles, the targets' bodies, the fix's noise); those keys are the plant's
+//! to read (the simulator's scenario), and this module skips them.
+//!
+//! Every step has a `name`, an optional `timeout_s`, what to do `on_failure` (`abort`,
+//! `{retry: {times, from}}` or `{goto: step}`) and exactly one action key (one of
+//! [`ACTION_KEYS`]).
 //! Unknown fields are errors, and so are out-of-range numbers and dangling step or target
 //! names, each reported with the file, line and column.
 
