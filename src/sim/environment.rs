@@ -415,7 +415,10 @@ impl Environment {
     }
 
     /// The first-order wave force on the vehicle, body frame `[X, Y, 0]`:
-    /// `(m + a) * (surface water acceleration)` per axis.
+    /// `(m + a) * (surface water acceleration)` per axis. For each component of elevation
+    /// `a cos(theta)`, `theta = w t - k.p + phi`, the surface particle velocity along the
+    /// direction of travel is `a w cos(theta)` (in phase with the elevation: forward under a
+    /// crest), so its acceleration is `-a w^2 sin(theta)`.
     pub fn wave_wrench_body(
         &self,
         t_s: f64,
@@ -426,7 +429,7 @@ impl Environment {
         let p = state.pose.position();
         let mut acc = Vector2::zeros();
         for c in &self.terms {
-            acc += c.dir * (c.accel * c.argument(t_s, &p).sin());
+            acc -= c.dir * (c.accel * c.argument(t_s, &p).sin());
         }
         let (s, c) = state.pose.yaw_rad.sin_cos();
         let acc_body = Vector2::new(c * acc.x + s * acc.y, -s * acc.x + c * acc.y);
@@ -591,17 +594,40 @@ mod tests {
         let mut env = Environment::new(EnvironmentParams::default(), 1);
         env.set_waves(vec![comp]);
         let h = HydroParams::default();
+        // Linear deep-water theory: the surface particle velocity along the direction of
+        // travel is w times the elevation (forward under a crest, back under a trough), so
+        // the water's acceleration is w times the elevation's rate, here by central
+        // differences of the elevation alone.
+        let water_accel = |t: f64| {
+            let dt = 1e-5;
+            let origin = Vector2::zeros();
+            w * (env.wave_elevation(t + dt, &origin) - env.wave_elevation(t - dt, &origin))
+                / (2.0 * dt)
+        };
+        for t in [0.3, 0.8, 1.4] {
+            let f = env.wave_wrench_body(t, &still(), 25.0, &h);
+            let expected = (25.0 + h.added_mass_surge_kg) * water_accel(t);
+            assert!(
+                (f.x - expected).abs() < 1e-6 * expected.abs().max(1.0) && f.y.abs() < 1e-12,
+                "t = {t}: {} vs {expected}",
+                f.x
+            );
+        }
+        // A quarter period before a crest (w t = 3 pi / 2: the elevation rising through zero)
+        // the water accelerates with the wave, at its full a w^2.
+        let f = env.wave_wrench_body(1.5, &still(), 25.0, &h);
+        let full = (25.0 + h.added_mass_surge_kg) * 0.05 * w * w;
+        assert!((f.x - full).abs() < 1e-9, "{} vs {full}", f.x);
         let t = 0.3;
         let f = env.wave_wrench_body(t, &still(), 25.0, &h);
-        let expected = (25.0 + h.added_mass_surge_kg) * 0.05 * w * w * (w * t).sin();
-        assert!((f.x - expected).abs() < 1e-12 && f.y.abs() < 1e-12);
         // Facing north, the same force is a sway force to the right (negative Y).
         let north = RigidBodyState {
             pose: Pose2::new(0.0, 0.0, PI / 2.0),
             twist: Twist2::default(),
         };
         let fy = env.wave_wrench_body(t, &north, 25.0, &h).y;
-        assert!((fy + (25.0 + h.added_mass_sway_kg) * 0.05 * w * w * (w * t).sin()).abs() < 1e-12);
+        let ratio = (25.0 + h.added_mass_sway_kg) / (25.0 + h.added_mass_surge_kg);
+        assert!((fy + f.x * ratio).abs() < 1e-12, "{fy} vs {}", f.x);
         // Heave is the elevation; the slope ahead pitches the nose up (negative pitch).
         let m = env.wave_motion(t, &still());
         assert!((m.heave_m - 0.05 * (w * t).cos()).abs() < 1e-12);
