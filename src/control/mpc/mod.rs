@@ -390,7 +390,7 @@ impl Mpc {
             check_finite(&r.twist.as_vector(), || format!("reference[{k}].twist"))?;
         }
 
-        self.set_linearisation_point(reference);
+        self.set_linearisation_point(reference, eta_e);
         let layout = self.qp.layout;
         for i in 0..3 {
             self.qp.b[i] = eta_e[i];
@@ -552,7 +552,12 @@ impl Mpc {
     /// Fills the linearisation trajectory: the stored plan shifted to the current step, its
     /// last stage repeated; or, cold, zero error with `v = v_d` (where the Euler map is
     /// exact: zero error stays zero).
-    fn set_linearisation_point(&mut self, reference: &[RefPoint]) {
+    ///
+    /// The measured heading error is wrapped to `(-pi, pi]`; when it has wrapped since the
+    /// plan was made (a heading error crossing `+-pi`), the plan's headings are moved by the
+    /// whole turns that bring them next to it, so the model is linearised where the vehicle
+    /// is and not a turn away.
+    fn set_linearisation_point(&mut self, reference: &[RefPoint], eta_e: &Vector3<f64>) {
         let n = self.settings.horizon_steps;
         match &self.stored {
             Some(stored) => {
@@ -562,6 +567,13 @@ impl Mpc {
                 }
                 for k in 0..n {
                     self.lin_v[k] = stored.plan.v[(k + shift).min(n - 1)];
+                }
+                let tau = std::f64::consts::TAU;
+                let turns = ((eta_e.z - self.lin_eta_e[0].z) / tau).round();
+                if turns != 0.0 {
+                    for lin in &mut self.lin_eta_e {
+                        lin.z += turns * tau;
+                    }
                 }
             }
             None => {
@@ -649,6 +661,37 @@ mod tests {
             Err(MpcError::NonFiniteInput { .. })
         ));
         assert_eq!(mpc.stats().solves, 0);
+    }
+
+    #[test]
+    fn a_heading_error_that_wraps_is_planned_from_where_the_vehicle_is() {
+        // Backing along a straight reference with the heading error near pi: between two
+        // solves the measured error wraps from +3.10 to -3.10 rad (the vehicle turned
+        // 0.08 rad). The model must be linearised at the vehicle's heading, not a turn away.
+        use crate::model::Twist2;
+        let settings = MpcSettings::default();
+        let n = settings.horizon_steps;
+        let ts = settings.ts_s;
+        let reference: Vec<RefPoint> = (0..=n)
+            .map(|k| RefPoint {
+                pose: Pose2::new(0.2 * ts * k as f64, 0.0, 0.0),
+                twist: Twist2::new(0.2, 0.0, 0.0),
+            })
+            .collect();
+        let mut mpc = Mpc::new(settings).unwrap();
+        let near_pi = Vector3::new(0.1, 0.05, 3.10);
+        let mut before = mpc.step(&near_pi, &reference).unwrap();
+        for _ in 0..20 {
+            before = mpc.step(&near_pi, &reference).unwrap();
+        }
+        let wrapped = Vector3::new(0.1, 0.05, -3.10);
+        let after = mpc.step(&wrapped, &reference).unwrap();
+        let lin = mpc.lin_eta_e[0].z;
+        assert!((lin - wrapped.z).abs() < 0.2, "linearised at {lin} rad");
+        // The turn reverses (the short way round is now the other way) but the sway command
+        // moves smoothly: linearised a turn away it jumped to its bound (-0.61 to -0.80 m/s).
+        let (v0, v1) = (before.command[1], after.command[1]);
+        assert!((v1 - v0).abs() < 0.15, "sway {v0} -> {v1} m/s");
     }
 
     #[test]
