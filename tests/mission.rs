@@ -392,3 +392,58 @@ fn indoor_pickup_needs_no_clarabel_solve_and_matches_clarabel_alone() {
         .fold(0.0, f64::max);
     assert!(worst < 1e-6, "largest pose difference {worst}");
 }
+
+/// The yaw rate (rad/s) at the end of a teleop mission in open water, in `posture`, after
+/// the segments `history` (YAML flow mappings) and then a yaw command of `r_radps` for 20 s;
+/// and the surge speed when the history ended.
+fn teleop_yaw_rate(posture: &str, history: &[&str], r_radps: f64) -> (f64, f64) {
+    let mut script: Vec<String> = history.iter().map(|s| s.to_string()).collect();
+    script.push(format!("{{duration_s: 20, r_radps: {r_radps}}}"));
+    let text = format!(
+        "name: teleop\nworld: {{boundary: {{kind: open_water}}}}\n\
+         start: {{position_m: [0, 0], posture: {posture}}}\n\
+         steps:\n  - name: drive\n    teleop:\n      script: [{}]\n",
+        script.join(", ")
+    );
+    let file = SimMission::from_value(&serde_yaml::from_str(&text).unwrap()).unwrap();
+    let out = run_sim(&file, None);
+    assert_eq!(out.outcome, Outcome::Success, "{:?}", out.failure_detail);
+    let history_s: f64 = out.duration_s - 20.0;
+    let at = |t: f64| {
+        out.rows
+            .iter()
+            .min_by(|a, b| (a.time_s - t).abs().total_cmp(&(b.time_s - t).abs()))
+            .unwrap()
+    };
+    (at(out.duration_s).velocity[2], at(history_s).velocity[0])
+}
+
+#[test]
+fn a_saturating_teleop_yaw_gives_the_envelope_whatever_came_before() {
+    // Thirty seconds of a surge command beyond the top speed, then fifteen of stop: the
+    // velocity loops must not have wound up, so the vehicle stops and then turns as fast as
+    // it does from rest (before the fix: 0.79 of 1.047 rad/s after this history).
+    let history = ["{duration_s: 30, u_mps: 2.0}", "{duration_s: 15}"];
+    for posture in ["fully_actuated", "underactuated"] {
+        let (fresh, _) = teleop_yaw_rate(posture, &[], 1.2);
+        let (after, stopped_u) = teleop_yaw_rate(posture, &history, 1.2);
+        let (harder, _) = teleop_yaw_rate(posture, &history, 3.0);
+        assert!(
+            stopped_u.abs() < 0.02,
+            "{posture}: still at {stopped_u} m/s"
+        );
+        assert!(
+            (after - fresh).abs() < 0.01 * fresh,
+            "{posture}: {after} vs {fresh}"
+        );
+        assert!(
+            (harder - fresh).abs() < 0.01 * fresh,
+            "{posture}: {harder} vs {fresh}"
+        );
+        if posture == "fully_actuated" {
+            // The damping is calibrated so that the X layout's full yaw moment gives pi/3.
+            let top = std::f64::consts::FRAC_PI_3;
+            assert!((fresh - top).abs() < 0.02 * top, "{fresh} vs {top}");
+        }
+    }
+}

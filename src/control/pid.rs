@@ -5,7 +5,9 @@
 //! - derivative on the measurement, so a setpoint step gives no derivative kick;
 //! - optional angle wrapping, so a yaw error is always the short way round;
 //! - output limits with anti-windup by conditional integration (the integrator does not grow
-//!   while the output is saturated in the direction the error pushes) and an integrator clamp.
+//!   while the output is saturated in the direction the error pushes) and an integrator clamp;
+//! - the same conditional integration against a limit downstream ([`Pid::fell_short`]: the
+//!   thrusters could not produce what the velocity loops asked for).
 //!
 //! The paper (eq. for `C(t)`, table `tab:pid_gains`) writes its PID per sample,
 //! `C = Kp e + Ki sum(e) + Kd (e_t - e_{t-1})`, with `e = measured - desired` and no sample
@@ -191,6 +193,8 @@ pub struct Pid {
     config: PidConfig,
     /// `ki * integral(e dt)`, kept as the term itself so gain changes do not bump the output.
     integral_term: f64,
+    /// What the last update added to the integral term.
+    last_integral_step: f64,
     previous_measurement: Option<f64>,
 }
 
@@ -200,6 +204,7 @@ impl Pid {
         Self {
             config,
             integral_term: 0.0,
+            last_integral_step: 0.0,
             previous_measurement: None,
         }
     }
@@ -217,7 +222,19 @@ impl Pid {
     /// Forgets the integral and the previous measurement.
     pub fn reset(&mut self) {
         self.integral_term = 0.0;
+        self.last_integral_step = 0.0;
         self.previous_measurement = None;
+    }
+
+    /// Anti-windup against a limit downstream of the loop (an actuator or allocator the loop
+    /// does not model): the last output could not be produced in full, `unmet` of it was
+    /// left (its sign the direction it fell short). The last step's integration is taken back
+    /// when it pushed that way, so the integrator does not grow while the output cannot.
+    pub fn fell_short(&mut self, unmet: f64) {
+        if unmet * self.last_integral_step > 0.0 {
+            self.integral_term -= self.last_integral_step;
+            self.last_integral_step = 0.0;
+        }
     }
 
     /// One step of period `dt_s` (> 0): returns the (saturated) output.
@@ -253,12 +270,14 @@ impl Pid {
             }
             None => false,
         };
+        let before = self.integral_term;
         if !pushes_further {
             self.integral_term = candidate;
         }
         if let Some(limit) = self.config.integral_limit {
             self.integral_term = self.integral_term.clamp(-limit, limit);
         }
+        self.last_integral_step = self.integral_term - before;
         self.saturate(g.kp * error + self.integral_term - g.kd * measurement_rate)
     }
 
@@ -279,6 +298,27 @@ mod tests {
     fn plant_step(y: f64, u: f64, tau_s: f64, dt_s: f64) -> f64 {
         let a = (-dt_s / tau_s).exp();
         a * y + (1.0 - a) * u
+    }
+
+    #[test]
+    fn falling_short_takes_back_only_integration_that_pushed_the_short_way() {
+        let mut pid = Pid::new(PidConfig::new(PidGains {
+            kp: 1.0,
+            ki: 2.0,
+            kd: 0.0,
+        }));
+        pid.update(1.0, 0.0, 0.5);
+        assert_eq!(pid.integral_term(), 1.0);
+        // Short in the direction the error pushed: this step's integration is undone.
+        pid.update(1.0, 0.0, 0.5);
+        pid.fell_short(0.3);
+        assert_eq!(pid.integral_term(), 1.0);
+        // Undone once only, and a shortfall the other way leaves the integral alone.
+        pid.fell_short(0.3);
+        assert_eq!(pid.integral_term(), 1.0);
+        pid.update(1.0, 0.0, 0.5);
+        pid.fell_short(-0.3);
+        assert_eq!(pid.integral_term(), 2.0);
     }
 
     #[test]

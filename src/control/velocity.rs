@@ -17,6 +17,10 @@ use crate::control::pid::{Pid, PidConfig, PidGains};
 use crate::model::{wrap_angle, HydroParams, Pose2, Twist2};
 use nalgebra::Vector3;
 
+/// An unmet wrench component below this (N, or N m for yaw) is the allocation's rounding, not
+/// a limit: a met wrench leaves some 1e-15 of it.
+const UNMET_TOLERANCE: f64 = 1e-6;
+
 /// The three velocity loops.
 #[derive(Debug, Clone)]
 pub struct VelocityController {
@@ -66,6 +70,17 @@ impl VelocityController {
     pub fn reset(&mut self) {
         for l in &mut self.loops {
             l.reset();
+        }
+    }
+
+    /// The last wrench could not be produced in full: `unmet` (`[X, Y, N]`, what the thrust
+    /// allocation left of it) stops each loop's integrator from growing in the direction its
+    /// axis fell short, so a command beyond the envelope does not wind the loops up.
+    pub fn fell_short(&mut self, unmet: &Vector3<f64>) {
+        for (l, u) in self.loops.iter_mut().zip(unmet.iter()) {
+            if u.abs() > UNMET_TOLERANCE {
+                l.fell_short(*u);
+            }
         }
     }
 

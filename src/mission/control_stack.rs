@@ -1,7 +1,8 @@
 //! The movement and joint controllers of a run, as one component with one `tick`: the MPC
 //! at its own rate turns the reference horizon into a body-velocity command, the velocity
 //! loops turn that into a wrench, the thrust allocation (updated in place from the joint
-//! encoders when the posture changes) into thruster duty cycles, and the joint position loops turn the joint
+//! encoders when the posture changes) into thruster duty cycles (what it cannot produce stops
+//! the velocity loops' integrators from winding up), and the joint position loops turn the joint
 //! targets into joint rates.
 //!
 //! Failures are counted, not hidden: an MPC step that falls back or fails, an allocator that
@@ -192,7 +193,10 @@ impl ControlStack {
         let wrench = self.velocity.update(&self.v_cmd, input.twist, self.dt_s);
         self.update_allocator(input.encoders, input.vehicle);
         let thrust = match self.allocator.min_peak(&wrench) {
-            Ok(a) => a.thrust_n,
+            Ok(a) => {
+                self.velocity.fell_short(&a.unmet);
+                a.thrust_n
+            }
             Err(_) => {
                 self.faults.allocation_failures += 1;
                 [0.0; 4]
