@@ -738,7 +738,7 @@ impl Detector {
         let y0 = roi.y0 - roi.y0 % align;
         let w = roi.width.saturating_add(roi.x0 - x0).min(width - x0);
         let h = roi.height.saturating_add(roi.y0 - y0).min(height - y0);
-        let window = image::imageops::crop_imm(image, x0, y0, w, h).to_image();
+        let window = crop(image, x0, y0, w, h);
         let mut detections = self.detect(&window);
         for d in &mut detections {
             d.translate(f64::from(x0), f64::from(y0));
@@ -1011,6 +1011,22 @@ pub fn estimate_tag_pose_apriltag(
     Ok(poses)
 }
 
+/// The `w` x `h` window of `image` at `(x0, y0)` (inside the image), copied a row at a time.
+fn crop(image: &GrayImage, x0: u32, y0: u32, w: u32, h: u32) -> GrayImage {
+    let stride = image.width() as usize;
+    let (x0, y0, w) = (x0 as usize, y0 as usize, w as usize);
+    let mut pixels = Vec::with_capacity(w * h as usize);
+    for row in image
+        .as_raw()
+        .chunks_exact(stride)
+        .skip(y0)
+        .take(h as usize)
+    {
+        pixels.extend_from_slice(&row[x0..x0 + w]);
+    }
+    GrayImage::from_raw(w as u32, h, pixels).unwrap_or_default()
+}
+
 /// The tag image drawn by the C library's own `apriltag_to_image`, one byte per cell (0 or
 /// 255): the independent reference for [`FamilyLayout::cells`].
 #[cfg(test)]
@@ -1043,6 +1059,20 @@ fn reference_tag_image(family: TagFamily, id: u32) -> Option<Vec<u8>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn crop_copies_the_window_the_image_crate_cuts() {
+        let image = GrayImage::from_fn(37, 23, |x, y| image::Luma([(x * 7 + y * 13) as u8]));
+        for (x0, y0, w, h) in [
+            (0, 0, 37, 23),
+            (5, 3, 12, 9),
+            (36, 22, 1, 1),
+            (10, 0, 27, 23),
+        ] {
+            let expected = image::imageops::crop_imm(&image, x0, y0, w, h).to_image();
+            assert_eq!(crop(&image, x0, y0, w, h), expected, "({x0}, {y0}) {w}x{h}");
+        }
+    }
 
     #[test]
     fn cells_match_the_c_library_drawing_for_every_family() {
