@@ -65,6 +65,16 @@ pub trait Validate {
     fn validate(&self) -> Result<(), RangeError>;
 }
 
+/// A number as messages show it: as written for everyday magnitudes, in exponent form beyond
+/// them (`-1e300`, not three hundred digits).
+pub fn number(x: f64) -> String {
+    if x.is_finite() && x != 0.0 && !(1e-6..1e15).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// Checks that `value` lies in the closed interval `[lo, hi]` and is finite.
 ///
 /// # Errors
@@ -75,8 +85,8 @@ pub fn check_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), Rang
     } else {
         Err(RangeError::new(
             field,
-            value,
-            format!("a number in [{lo}, {hi}]"),
+            number(value),
+            format!("a number in [{}, {}]", number(lo), number(hi)),
         ))
     }
 }
@@ -89,7 +99,7 @@ pub fn check_positive(field: &str, value: f64) -> Result<(), RangeError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(RangeError::new(field, value, "a finite number > 0"))
+        Err(RangeError::new(field, number(value), "a finite number > 0"))
     }
 }
 
@@ -101,7 +111,11 @@ pub fn check_non_negative(field: &str, value: f64) -> Result<(), RangeError> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(RangeError::new(field, value, "a finite number >= 0"))
+        Err(RangeError::new(
+            field,
+            number(value),
+            "a finite number >= 0",
+        ))
     }
 }
 
@@ -195,7 +209,8 @@ pub fn parse_yaml<T: DeserializeOwned + Validate>(
             message: e.to_string(),
         }
     })?;
-    value.validate().map_err(|error| {
+    let checked = non_finite_error(text).map_or_else(|| value.validate(), Err);
+    checked.map_err(|error| {
         let found = locate_field(text, &error.field);
         ConfigError::Range {
             file: origin.to_path_buf(),
@@ -205,6 +220,56 @@ pub fn parse_yaml<T: DeserializeOwned + Validate>(
         }
     })?;
     Ok(value)
+}
+
+/// The first number of a YAML tree that is not finite (`.nan`, `.inf`; a literal too large
+/// for a double, such as `1e999`, is a string to YAML and a type error to the field), as its
+/// field path in the form [`locate_field`] takes
+/// (`steps[0].approach.point_m[1]`) and its value. Every number of every input goes through
+/// this before it is used: no range check has to remember that NaN fails every comparison.
+pub fn first_non_finite(value: &serde_yaml::Value) -> Option<(String, f64)> {
+    use serde_yaml::Value;
+    match value {
+        Value::Number(n) => n
+            .as_f64()
+            .filter(|x| !x.is_finite())
+            .map(|x| (String::new(), x)),
+        Value::Sequence(items) => items.iter().enumerate().find_map(|(i, v)| {
+            first_non_finite(v).map(|(path, x)| (format!("[{i}]{}", dotted(&path)), x))
+        }),
+        Value::Mapping(map) => map.iter().find_map(|(k, v)| {
+            let key = match k {
+                Value::String(s) => s.clone(),
+                other => serde_yaml::to_string(other)
+                    .unwrap_or_default()
+                    .trim()
+                    .to_string(),
+            };
+            first_non_finite(v).map(|(path, x)| (format!("{key}{}", dotted(&path)), x))
+        }),
+        Value::Tagged(t) => first_non_finite(&t.value),
+        _ => None,
+    }
+}
+
+/// A sub-path as it follows a key: `.b`, `[0]`, or nothing.
+fn dotted(path: &str) -> String {
+    if path.is_empty() || path.starts_with('[') {
+        path.to_string()
+    } else {
+        format!(".{path}")
+    }
+}
+
+/// The range error of the first non-finite number of a YAML document, if any.
+pub fn non_finite_in(value: &serde_yaml::Value) -> Option<RangeError> {
+    first_non_finite(value)
+        .map(|(path, x)| RangeError::new(path, x, "a finite number (no .nan or .inf)"))
+}
+
+fn non_finite_error(text: &str) -> Option<RangeError> {
+    let value: serde_yaml::Value = serde_yaml::from_str(text).ok()?;
+    non_finite_in(&value)
 }
 
 /// One meaningful line of block-style YAML, for [`locate_field`].
@@ -392,6 +457,27 @@ mod tests {
     }
 
     #[test]
+    fn non_finite_numbers_are_found_with_their_path() {
+        let find = |text: &str| first_non_finite(&serde_yaml::from_str(text).unwrap());
+        assert_eq!(find("a: 1\nb: [2, 3]\n"), None);
+        let (path, x) =
+            find("steps:\n  - wait: {duration_s: 1}\n  - approach: {point_m: [1, .nan]}\n")
+                .unwrap();
+        assert_eq!(path, "steps[1].approach.point_m[1]");
+        assert!(x.is_nan());
+        assert_eq!(
+            find("start: {yaw_deg: -.inf}").unwrap(),
+            ("start.yaw_deg".into(), f64::NEG_INFINITY)
+        );
+        assert_eq!(find("x: [[0, .inf]]").unwrap().0, "x[0][1]");
+        // The error a loader gives names the line.
+        let text = "name: m\nstart:\n  position_m: [0, .inf]\n";
+        let e = non_finite_error(text).unwrap();
+        assert_eq!(e.field, "start.position_m[1]");
+        assert_eq!(locate_field(text, &e.field), Some((3, 3)));
+    }
+
+    #[test]
     fn range_checks_reject_nan_and_bounds() {
         assert!(check_range("f", f64::NAN, 0.0, 1.0).is_err());
         assert!(check_range("f", 1.0, 0.0, 1.0).is_ok());
@@ -401,6 +487,12 @@ mod tests {
             RangeError::new("b", 2, "x").within("a").to_string(),
             "`a.b` = 2: expected x"
         );
+        assert_eq!(
+            check_range("f", -1e300, -1e5, 1e5).unwrap_err().to_string(),
+            "`f` = -1e300: expected a number in [-100000, 100000]"
+        );
+        assert_eq!(number(0.25), "0.25");
+        assert_eq!(number(f64::NAN), "NaN");
     }
 }
 

@@ -557,16 +557,49 @@ pub(crate) fn read_yaml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T
         file: path.to_path_buf(),
         message: format!("cannot read: {e}"),
     })?;
-    serde_yaml::from_str(&text).map_err(|e| DatasetError::Yaml {
+    let value: T = serde_yaml::from_str(&text).map_err(|e| DatasetError::Yaml {
         file: path.to_path_buf(),
         location: e.location().map(|l| (l.line(), l.column())),
         message: e.to_string(),
-    })
+    })?;
+    let tree: serde_yaml::Value = serde_yaml::from_str(&text).unwrap_or_default();
+    match crate::config::non_finite_in(&tree) {
+        Some(e) => Err(DatasetError::Yaml {
+            file: path.to_path_buf(),
+            location: crate::config::locate_field(&text, &e.field),
+            message: e.to_string(),
+        }),
+        None => Ok(value),
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_yaml_file_with_a_non_finite_number_is_refused_at_its_line() {
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct Tag {
+            id: u32,
+            size_m: f64,
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("tags.yaml");
+        std::fs::write(&path, "id: 3\nsize_m: .nan\n").unwrap();
+        match read_yaml::<Tag>(&path) {
+            Err(DatasetError::Yaml {
+                location, message, ..
+            }) => {
+                assert_eq!(location, Some((2, 1)));
+                assert!(message.contains("`size_m` = NaN"), "{message}");
+            }
+            other => panic!("{other:?}"),
+        }
+        std::fs::write(&path, "id: 3\nsize_m: 0.1\n").unwrap();
+        assert!(read_yaml::<Tag>(&path).is_ok());
+    }
 
     fn raw(index: usize, t: u64) -> FrameItem {
         FrameItem::Frame(RawFrame {

@@ -74,6 +74,13 @@ impl Distribution {
                         format!("a number >= low ({low}); swap `low` and `high`"),
                     ));
                 }
+                if !(high - low).is_finite() {
+                    return Err(RangeError::new(
+                        "uniform.high",
+                        crate::config::number(*high),
+                        "bounds whose difference is a finite number (narrow the interval)",
+                    ));
+                }
                 Ok(())
             }
             Self::Normal { mean, sd, min, max } => {

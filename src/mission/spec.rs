@@ -25,6 +25,18 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
+/// How far from the inertial origin a mission's positions may lie, m: a planar frame for one
+/// rescue area, not a map projection.
+pub const ARENA_LIMIT_M: f64 = 100_000.0;
+
+/// Checks that a position `[x, y]` lies within [`ARENA_LIMIT_M`] of the origin on each axis.
+fn check_position(field: &str, p: &[f64; 2]) -> Result<(), RangeError> {
+    for (i, x) in p.iter().enumerate() {
+        check_range(&format!("{field}[{i}]"), *x, -ARENA_LIMIT_M, ARENA_LIMIT_M)?;
+    }
+    Ok(())
+}
+
 /// A whole mission.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -1035,6 +1047,7 @@ impl Validate for MissionSpec {
             v.validate().map_err(|e| e.within("vehicle"))?;
         }
         self.world_validate()?;
+        check_position("start.position_m", &self.start.position_m)?;
         check_range(
             "localization.rate_hz",
             self.localization.rate_hz,
@@ -1142,6 +1155,7 @@ impl MissionSpec {
                 ));
             }
             seen.push(&t.name);
+            check_position(&format!("world.targets[{i}].position_m"), &t.position_m)?;
             for (k, tag) in t.tags.iter().enumerate() {
                 check_range(
                     &format!("world.targets[{i}].tags[{k}].size_m"),
@@ -1182,7 +1196,7 @@ impl MissionSpec {
                     ));
                 }
             }
-            (None, Some(_)) => {}
+            (None, Some(p)) => check_position("approach.point_m", p)?,
             (target, _) => {
                 return Err(RangeError::new(
                     "approach",
