@@ -65,6 +65,32 @@ pub trait Validate {
     fn validate(&self) -> Result<(), RangeError>;
 }
 
+/// Most worker threads per core that a campaign (`--jobs`) or a replay (`--threads`) may
+/// start: beyond that a thread only adds contention and memory.
+pub const MAX_WORKERS_PER_CORE: usize = 8;
+
+/// The worker threads to start when `requested` (0: one per core) were asked for by `option`
+/// and there are `items` pieces of work: never more than the items (and at least one).
+///
+/// # Errors
+/// A [`RangeError`] for `option` when `requested` is above [`MAX_WORKERS_PER_CORE`] per core.
+pub fn worker_count(option: &str, requested: usize, items: usize) -> Result<usize, RangeError> {
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+    let cap = MAX_WORKERS_PER_CORE * cores;
+    if requested > cap {
+        return Err(RangeError::new(
+            option,
+            requested,
+            format!(
+                "at most {cap} worker threads ({MAX_WORKERS_PER_CORE} per core on these \
+                 {cores}), or 0 for one per core"
+            ),
+        ));
+    }
+    let wanted = if requested == 0 { cores } else { requested };
+    Ok(wanted.min(items).max(1))
+}
+
 /// A number as messages show it: as written for everyday magnitudes, in exponent form beyond
 /// them (`-1e300`, not three hundred digits).
 pub fn number(x: f64) -> String {
@@ -475,6 +501,21 @@ mod tests {
         let e = non_finite_error(text).unwrap();
         assert_eq!(e.field, "start.position_m[1]");
         assert_eq!(locate_field(text, &e.field), Some((3, 3)));
+    }
+
+    #[test]
+    fn worker_counts_are_capped_by_the_cores_and_the_work() {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        assert_eq!(worker_count("--jobs", 0, 1000).unwrap(), cores);
+        assert_eq!(worker_count("--jobs", 3, 1000).unwrap(), 3);
+        // Never more threads than pieces of work, never none.
+        assert_eq!(worker_count("--jobs", 5, 2).unwrap(), 2);
+        assert_eq!(worker_count("--jobs", 0, 0).unwrap(), 1);
+        let cap = MAX_WORKERS_PER_CORE * cores;
+        assert_eq!(worker_count("--threads", cap, 10_000).unwrap(), cap);
+        let e = worker_count("--threads", cap + 1, 10_000).unwrap_err();
+        assert_eq!(e.field, "--threads");
+        assert!(e.to_string().contains(&format!("at most {cap}")), "{e}");
     }
 
     #[test]

@@ -242,3 +242,45 @@ fn eval_from_any_directory_reads_the_mission_and_vehicle_beside_the_campaign() {
     succeeds_in(&cwd, &args);
     assert!(cwd.join("out/summary.json").is_file());
 }
+
+#[test]
+fn worker_and_trial_counts_beyond_their_limits_are_refused_before_any_work() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let campaign = root.join("tests/data/campaigns/valid-short.yaml");
+    let dataset = root.join("datasets/indoor-approach");
+    let tmp = tempfile::tempdir().unwrap();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let too_many = (quadboat::config::MAX_WORKERS_PER_CORE * cores + 1).to_string();
+    let cases: [(&str, Vec<&str>, &str); 4] = [
+        ("eval", vec!["--trials", "0"], "`--trials` = 0"),
+        (
+            "eval",
+            vec!["--trials", "100000000000"],
+            "`--trials` = 100000000000",
+        ),
+        ("eval", vec!["--jobs", &too_many], "`--jobs`"),
+        ("replay", vec!["--threads", &too_many], "`--threads`"),
+    ];
+    for (i, (command, extra, fragment)) in cases.iter().enumerate() {
+        let out_dir = tmp.path().join(format!("out{i}"));
+        let input = if *command == "eval" {
+            &campaign
+        } else {
+            &dataset
+        };
+        let mut args = vec![
+            *command,
+            input.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ];
+        args.extend(extra.iter().copied());
+        let out = quadboat(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(fragment), "{args:?}: {err}");
+        if *command == "eval" {
+            assert!(!out_dir.exists(), "{args:?} wrote {}", out_dir.display());
+        }
+    }
+}

@@ -230,8 +230,11 @@ struct Workers {
 
 impl Workers {
     fn new(dataset: &Dataset, settings: &ReplaySettings) -> Result<Self, ReplayError> {
+        let items = dataset.expected_entries.unwrap_or(usize::MAX);
+        let threads = crate::config::worker_count("--threads", settings.threads, items)
+            .map_err(|e| ReplayError::Pool(e.to_string()))?;
         let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(settings.threads)
+            .num_threads(threads)
             .build()
             .map_err(|e| ReplayError::Pool(e.to_string()))?;
         let detectors = (0..pool.current_num_threads())

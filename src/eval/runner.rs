@@ -8,9 +8,12 @@
 //! computed from sorted records only, it is the same bytes whatever the job count, order,
 //! sharding or resumption.
 
+use crate::config::{worker_count, RangeError};
 use crate::eval::report::{write_reports, CampaignSummary, ReportError};
 use crate::eval::sample::{parameter_rng, trial_seed};
-use crate::eval::spec::{mission_from_value, resolve_alias, set_path, Campaign, CampaignError};
+use crate::eval::spec::{
+    mission_from_value, resolve_alias, set_path, Campaign, CampaignError, MAX_TRIALS,
+};
 use crate::mission::report::{write_report, Summary};
 use crate::mission::runner::Outcome;
 use crate::sim::scenario::run_mission;
@@ -163,6 +166,9 @@ pub enum EvalError {
         /// What the mission rejected.
         message: String,
     },
+    /// A run option is out of its range (checked before anything is written).
+    #[error(transparent)]
+    Options(RangeError),
     /// The thread pool could not be built.
     #[error("cannot start {jobs} worker threads: {message}")]
     Pool {
@@ -381,6 +387,21 @@ pub struct CampaignOutcome {
     pub ran: usize,
 }
 
+/// Checks the options a run is given beside its campaign file, before any work: the trial
+/// count as the file's own is checked, and the worker count against the machine.
+fn check_options(options: &RunOptions, trials: u64) -> Result<(), EvalError> {
+    if !(1..=MAX_TRIALS).contains(&trials) {
+        return Err(EvalError::Options(RangeError::new(
+            "--trials",
+            trials,
+            format!("1 to {MAX_TRIALS} trials per point, as the campaign file's `trials`"),
+        )));
+    }
+    worker_count("--jobs", options.jobs, usize::MAX)
+        .map(|_| ())
+        .map_err(EvalError::Options)
+}
+
 /// Runs a campaign (or one shard of it) into `out_dir` and writes its reports.
 /// `progress` is called after each finished trial, from the writer.
 ///
@@ -393,6 +414,7 @@ pub fn run_campaign(
     progress: &(dyn Fn(&CampaignProgress) + Sync),
 ) -> Result<CampaignOutcome, EvalError> {
     let trials = options.trials.unwrap_or(campaign.spec.trials);
+    check_options(options, trials)?;
     let points = campaign.sweep_points();
     let meta = Meta {
         campaign: campaign.spec.name.clone(),
@@ -484,11 +506,12 @@ pub fn run_campaign(
         records: done,
     });
     let keep_runs = options.keep_runs.then(|| out_dir.join("runs"));
+    let jobs = worker_count("--jobs", options.jobs, todo.len()).map_err(EvalError::Options)?;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.jobs)
+        .num_threads(jobs)
         .build()
         .map_err(|e| EvalError::Pool {
-            jobs: options.jobs,
+            jobs,
             message: e.to_string(),
         })?;
     let result = pool.install(|| {
