@@ -62,6 +62,25 @@ fn bad_vehicle_files_exit_2_with_file_line_and_field() {
             "thruster.max_forward_n",
         ),
         ("type.yaml", "mass_kg: heavy\n", "type.yaml:1:", "mass_kg"),
+        // Physically impossible: accepted before, then diverged in `run`.
+        (
+            "inertia.yaml",
+            "hydro:\n  yaw_inertia_kgm2: 0\n",
+            "inertia.yaml:2:3:",
+            "hydro.yaw_inertia_kgm2",
+        ),
+        (
+            "damping.yaml",
+            "hydro:\n  damping_yaw_lin: -1.0\n",
+            "damping.yaml:2:3:",
+            "hydro.damping_yaw_lin",
+        ),
+        (
+            "undamped.yaml",
+            "hydro:\n  damping_sway_lin: 0\n  damping_sway_quad: 0\n",
+            "undamped.yaml:2:3:",
+            "some sway damping",
+        ),
     ];
     for (name, text, location, field) in cases {
         let path = dir.path().join(name);

@@ -117,12 +117,20 @@ impl Validate for HydroParams {
         ] {
             check_non_negative(name, v)?;
         }
-        if self.damping_surge_lin + self.damping_surge_quad <= 0.0 {
-            return Err(RangeError::new(
-                "damping_surge_lin",
-                self.damping_surge_lin,
-                "some surge damping (linear or quadratic > 0)",
-            ));
+        // Without damping on an axis nothing stops the vehicle there: a thrust would
+        // accelerate it for ever.
+        for (name, lin, quad) in [
+            ("surge", self.damping_surge_lin, self.damping_surge_quad),
+            ("sway", self.damping_sway_lin, self.damping_sway_quad),
+            ("yaw", self.damping_yaw_lin, self.damping_yaw_quad),
+        ] {
+            if lin + quad <= 0.0 {
+                return Err(RangeError::new(
+                    format!("damping_{name}_lin"),
+                    lin,
+                    format!("some {name} damping (linear or quadratic > 0)"),
+                ));
+            }
         }
         check_positive("wind_length_m", self.wind_length_m)
     }

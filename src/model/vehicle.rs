@@ -102,6 +102,7 @@ impl Validate for VehicleParams {
             .validate()
             .map_err(|e| e.within("actuators"))?;
         self.thruster.validate().map_err(|e| e.within("thruster"))?;
+        self.hydro.validate().map_err(|e| e.within("hydro"))?;
         self.propulsion
             .validate()
             .map_err(|e| e.within("propulsion"))
