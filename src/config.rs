@@ -65,6 +65,30 @@ pub trait Validate {
     fn validate(&self) -> Result<(), RangeError>;
 }
 
+/// Checks that `name` can be one component of an output folder's name: not empty, no path
+/// separator, no `..`, no leading `.`, no control character (a mission or campaign named
+/// `../x` or `/tmp/x` would write its report outside `runs/`).
+///
+/// # Errors
+/// A [`RangeError`] for `field` naming the fix.
+pub fn check_file_name(field: &str, name: &str) -> Result<(), RangeError> {
+    let bad = name.trim().is_empty()
+        || name.starts_with('.')
+        || name.contains(['/', '\\'])
+        || name.contains("..")
+        || name.chars().any(char::is_control);
+    if bad {
+        Err(RangeError::new(
+            field,
+            format!("{name:?}"),
+            "a plain name for the output folder: letters, digits, `-`, `_`, `.` inside, \
+             no `/` or `..`",
+        ))
+    } else {
+        Ok(())
+    }
+}
+
 /// Most worker threads per core that a campaign (`--jobs`) or a replay (`--threads`) may
 /// start: beyond that a thread only adds contention and memory.
 pub const MAX_WORKERS_PER_CORE: usize = 8;
@@ -501,6 +525,18 @@ mod tests {
         let e = non_finite_error(text).unwrap();
         assert_eq!(e.field, "start.position_m[1]");
         assert_eq!(locate_field(text, &e.field), Some((3, 3)));
+    }
+
+    #[test]
+    fn file_names_stay_one_path_component() {
+        for good in ["pickup-indoor", "wind sweep 2", "a.b_c"] {
+            assert!(check_file_name("name", good).is_ok(), "{good}");
+        }
+        for bad in [
+            "", " ", "../x", "/tmp/x", "a/b", "a\\b", "..", ".hidden", "a..b", "x\ny",
+        ] {
+            assert!(check_file_name("name", bad).is_err(), "{bad:?}");
+        }
     }
 
     #[test]

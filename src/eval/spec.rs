@@ -222,6 +222,7 @@ impl Validate for CampaignSpec {
         if self.name.trim().is_empty() {
             return Err(RangeError::new("name", "\"\"", "a non-empty name"));
         }
+        crate::config::check_file_name("name", &self.name)?;
         check_range("trials", self.trials as f64, 1.0, MAX_TRIALS as f64)?;
         let mut seen: Vec<&str> = Vec::new();
         for (k, p) in self.parameters.iter().enumerate() {

@@ -1036,6 +1036,7 @@ impl Validate for MissionSpec {
         if self.name.trim().is_empty() {
             return Err(RangeError::new("name", "\"\"", "a non-empty name"));
         }
+        crate::config::check_file_name("name", &self.name)?;
         if self.vehicle.is_some() && self.vehicle_file.is_some() {
             return Err(RangeError::new(
                 "vehicle",
