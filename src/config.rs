@@ -74,15 +74,15 @@ pub trait Validate {
 pub fn check_file_name(field: &str, name: &str) -> Result<(), RangeError> {
     let bad = name.trim().is_empty()
         || name.starts_with('.')
-        || name.contains(['/', '\\'])
+        || name.contains(['/', '\\', ':'])
         || name.contains("..")
         || name.chars().any(char::is_control);
     if bad {
         Err(RangeError::new(
             field,
             format!("{name:?}"),
-            "a plain name for the output folder: letters, digits, `-`, `_`, `.` inside, \
-             no `/` or `..`",
+            "a plain name for the output folder: no `/`, `\\`, `:` or `..`, not starting \
+             with `.`, no control characters",
         ))
     } else {
         Ok(())
@@ -111,7 +111,12 @@ pub fn worker_count(option: &str, requested: usize, items: usize) -> Result<usiz
             ),
         ));
     }
-    let wanted = if requested == 0 { cores } else { requested };
+    // 0: rayon's own default (`RAYON_NUM_THREADS`, else one per core).
+    let wanted = if requested == 0 {
+        rayon::current_num_threads()
+    } else {
+        requested
+    };
     Ok(wanted.min(items).max(1))
 }
 
@@ -533,7 +538,7 @@ mod tests {
             assert!(check_file_name("name", good).is_ok(), "{good}");
         }
         for bad in [
-            "", " ", "../x", "/tmp/x", "a/b", "a\\b", "..", ".hidden", "a..b", "x\ny",
+            "", " ", "../x", "/tmp/x", "a/b", "a\\b", "C:x", "..", ".hidden", "a..b", "x\ny",
         ] {
             assert!(check_file_name("name", bad).is_err(), "{bad:?}");
         }
@@ -542,7 +547,10 @@ mod tests {
     #[test]
     fn worker_counts_are_capped_by_the_cores_and_the_work() {
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-        assert_eq!(worker_count("--jobs", 0, 1000).unwrap(), cores);
+        assert_eq!(
+            worker_count("--jobs", 0, 1000).unwrap(),
+            rayon::current_num_threads().min(1000)
+        );
         assert_eq!(worker_count("--jobs", 3, 1000).unwrap(), 3);
         // Never more threads than pieces of work, never none.
         assert_eq!(worker_count("--jobs", 5, 2).unwrap(), 2);

@@ -298,8 +298,6 @@ fn worker_and_trial_counts_beyond_their_limits_are_refused_before_any_work() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains(fragment), "{args:?}: {err}");
-        if *command == "eval" {
-            assert!(!out_dir.exists(), "{args:?} wrote {}", out_dir.display());
-        }
+        assert!(!out_dir.exists(), "{args:?} wrote {}", out_dir.display());
     }
 }

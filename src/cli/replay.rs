@@ -7,7 +7,7 @@ use quadboat::dataset::annotate::write_annotated;
 use quadboat::dataset::open_loop::{settle_decisions, DecisionSample};
 use quadboat::dataset::replay::{replay, FrameRecord, ReplayProgress, ReplaySettings};
 use quadboat::dataset::{open, OpenOptions};
-use quadboat::mission::spec::MissionSpec;
+use quadboat::sim::scenario::SimMission;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -205,8 +205,10 @@ impl ReplayArgs {
                 .map_or("dataset".into(), |n| n.to_string_lossy().into_owned());
             PathBuf::from("replays").join(name)
         });
+        // Checked before anything is read or written.
+        quadboat::config::worker_count("--threads", self.threads, usize::MAX)?;
         let mission = match &self.mission {
-            Some(p) => Some(MissionSpec::load(p).context("--mission")?),
+            Some(p) => Some(SimMission::load(p).context("--mission")?.mission),
             None => None,
         };
         let options = OpenOptions {

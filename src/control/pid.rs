@@ -249,6 +249,7 @@ impl Pid {
         };
         let g = self.config.gains;
         if !(dt_s.is_finite() && dt_s > 0.0) {
+            self.last_integral_step = 0.0;
             return self.saturate(g.kp * error + self.integral_term);
         }
         let measurement_rate = match self.previous_measurement {

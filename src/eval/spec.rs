@@ -5,7 +5,8 @@
 //! (`world.environment.wind.mean_speed_mps`, `start.position_m[0]`,
 //! `world.targets[0].tags[0].size_m`) or by one of the friendly names in [`ALIASES`]. A value
 //! is written into the mission's YAML tree and the result is read and validated as a
-//! [`MissionSpec`], so any mission field can be varied, and a path the mission rejects is an
+//! [`SimMission`] (the engine's mission and the simulator's scenario), so any mission field can
+//! be varied, and a path the mission rejects is an
 //! error at the campaign line that names it. Degrees appear only in `_deg` fields, exactly as
 //! in missions.
 

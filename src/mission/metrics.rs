@@ -51,6 +51,8 @@ enum Samples {
 pub struct MetricsRecorder {
     names: Vec<String>,
     samples: Vec<Samples>,
+    /// When each step last started.
+    starts: Vec<SimTime>,
 }
 
 impl MetricsRecorder {
@@ -68,38 +70,48 @@ impl MetricsRecorder {
         Self {
             names: spec.steps.iter().map(|s| s.name.clone()).collect(),
             samples,
+            starts: vec![SimTime::ZERO; spec.steps.len()],
         }
     }
 
-    /// Step `index` starts (again): its samples so far are dropped.
-    pub fn started(&mut self, index: usize) {
-        match &mut self.samples[index] {
-            Samples::None => {}
-            Samples::Tracking(e) => *e = TrackingErrors::default(),
-            Samples::Camera(e) => e.clear(),
+    /// Step `index` starts (again) at `now`: its samples so far are dropped. An index past
+    /// the mission's steps is ignored.
+    pub fn started(&mut self, index: usize, now: SimTime) {
+        if let Some(start) = self.starts.get_mut(index) {
+            *start = now;
         }
+        match self.samples.get_mut(index) {
+            Some(Samples::Tracking(e)) => *e = TrackingErrors::default(),
+            Some(Samples::Camera(e)) => e.clear(),
+            Some(Samples::None) | None => {}
+        }
+    }
+
+    /// When step `index` last started (zero before it has, or past the mission's steps).
+    pub fn last_start(&self, index: usize) -> SimTime {
+        self.starts.get(index).copied().unwrap_or(SimTime::ZERO)
     }
 
     /// Takes what step `index`'s metric needs of `row`, a row recorded while it ran.
     pub fn observe(&mut self, index: usize, row: &TelemetryRow) {
-        if row.step != self.names[index] {
+        if self.names.get(index) != Some(&row.step) {
             return;
         }
-        match &mut self.samples[index] {
-            Samples::None => {}
-            Samples::Tracking(e) => e.push(row),
-            Samples::Camera(e) => {
+        match self.samples.get_mut(index) {
+            Some(Samples::Tracking(e)) => e.push(row),
+            Some(Samples::Camera(e)) => {
                 if let Some(error) = row.target_error_body {
                     e.push((row.time_s, error));
                 }
             }
+            Some(Samples::None) | None => {}
         }
     }
 
     /// The settle metrics of step `index`, which started at `started` (the run that
     /// finished), against `targets`.
     pub fn settle(&self, index: usize, started: SimTime, targets: &SettleTargets) -> SettleMetrics {
-        let Samples::Camera(samples) = &self.samples[index] else {
+        let Some(Samples::Camera(samples)) = self.samples.get(index) else {
             return settle_metrics(&[], targets);
         };
         let t0 = started.as_secs_f64();
@@ -113,8 +125,8 @@ impl MetricsRecorder {
 
     /// The tracking statistics of step `index` (track steps with a reference sample).
     pub fn tracking(&self, index: usize) -> Option<TrackingStats> {
-        match &self.samples[index] {
-            Samples::Tracking(e) => TrackingStats::of(e).ok(),
+        match self.samples.get(index) {
+            Some(Samples::Tracking(e)) => TrackingStats::of(e).ok(),
             _ => None,
         }
     }

@@ -133,10 +133,11 @@ pub fn finish_report(
     out: &RunOutput,
 ) -> Result<(Summary, Vec<PathBuf>), ReportError> {
     let streamed = recorder.take_sink_error();
-    recorder.finish()?;
+    let flushed = recorder.finish();
     if let Some(e) = streamed {
         return Err(e.into());
     }
+    flushed?;
     let dir = recorder.dir().to_path_buf();
     let rows = recorder.rows();
     let summary = Summary::of(out);

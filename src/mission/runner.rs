@@ -335,10 +335,9 @@ impl<P: Plant> Run<'_, P> {
             Some(&step.name),
             step.kind().to_string(),
         );
-        self.metrics.started(self.step_index);
+        self.metrics.started(self.step_index, now);
         let started = steps::start(step, &mut self.engine, now);
-        self.send_events();
-        match started {
+        let ok = match started {
             Ok(s) => {
                 self.current = Some(Current {
                     step: s,
@@ -356,7 +355,9 @@ impl<P: Plant> Run<'_, P> {
                 self.fail_step(now, reason, false);
                 false
             }
-        }
+        };
+        self.send_events();
+        ok
     }
 
     /// One control tick; false when the plant failed and the mission ends.
@@ -722,11 +723,12 @@ impl<P: Plant> Run<'_, P> {
     /// metrics of its last finished run.
     fn step_metrics(&self, index: usize) -> StepMetrics {
         let name = &self.records[index].name;
+        let since_s = self.metrics.last_start(index).as_secs_f64();
         let leg: Vec<f64> = self
             .engine
             .leg_errors
             .iter()
-            .filter(|(_, s, _)| s == name)
+            .filter(|(t, s, _)| s == name && *t >= since_s)
             .map(|(_, _, e)| *e)
             .collect();
         StepMetrics {

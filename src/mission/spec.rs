@@ -9,7 +9,8 @@
 //! Every step has a `name`, an optional `timeout_s`, what to do `on_failure` (`abort`,
 //! `{retry: {times, from}}` or `{goto: step}`) and exactly one action key (one of
 //! [`ACTION_KEYS`]).
-//! Unknown fields are errors, and so are out-of-range numbers and dangling step or target
+//! Unknown fields are errors (in `world` and `localization`, the simulator's reader is the one
+//! that rejects them), and so are out-of-range numbers and dangling step or target
 //! names, each reported with the file, line and column.
 
 use crate::arena::{TagParams, Zone};

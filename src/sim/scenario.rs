@@ -4,8 +4,9 @@
 //! ([`MissionSpec`]: steps, control, camera, the shore and the targets by their tags); the
 //! simulator reads its [`Scenario`] from the same file: the whole `world` section (boundary,
 //! environment, obstacles, the targets' bodies) and the whole `localization` section (the
-//! fix's noise and dropouts). Each rejects the keys of its sections it does not know, so a
-//! typo is caught by one of them. [`SimMission`] is the file read both ways.
+//! fix's noise and dropouts). The engine's reader skips the simulator's keys in those two
+//! sections and the simulator's rejects every key it does not know there, so a typo is caught
+//! when the file is read both ways. [`SimMission`] is the file read both ways.
 //!
 //! [`build`] makes the [`SimPlant`] from the scenario, the camera and image effects and the
 //! capture mechanism the mission's pickup describes, wraps it in the mission's sensor faults,

@@ -1,6 +1,6 @@
-//! Output for people and machines: terminal tables, the sink a run streams its telemetry into,
-//! the run recorder with its CSV and JSON Lines files, summary JSON, the statistics of the paper's error table, and the paper's
-//! plots as PNG and SVG.
+//! Output for people and machines: terminal tables, the sink a run streams its telemetry
+//! into, the run recorder with its CSV and JSON Lines files, summary JSON, the statistics of
+//! the paper's error table, and the paper's plots as PNG and SVG.
 
 pub mod plot;
 pub mod record;

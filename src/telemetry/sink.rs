@@ -1,8 +1,10 @@
-//! Where a run's telemetry goes as it is made: the run loop hands every tick's row and every
-//! event to a [`TelemetrySink`] at once, and keeps none of the rows itself.
+//! Where a run's telemetry goes as it is made: the run loop hands every tick's row to a
+//! [`TelemetrySink`] as it is recorded and every event before the next tick, and keeps none
+//! of the rows itself.
 //!
 //! [`crate::telemetry::RunRecorder`] streams them to `telemetry.csv` and `events.jsonl`
-//! (keeping the rows for the plots drawn at the end); a `Vec<TelemetryRow>` keeps the rows in
+//! (and still keeps the rows in memory for the plots drawn at the end: a long run's memory is
+//! bounded only with a sink that keeps none); a `Vec<TelemetryRow>` keeps the rows in
 //! memory (tests, a run reported later); [`Discard`] drops them (campaign trials whose runs
 //! are not kept: their metrics are computed as the rows pass).
 
