@@ -2,7 +2,7 @@
 
 use anyhow::Context;
 use clap::Args;
-use quadboat::mission::report::finish_report;
+use quadboat::mission::report::{finish_report, Summary};
 use quadboat::mission::runner::Outcome;
 use quadboat::mission::runner::{run, Progress};
 use quadboat::sim::scenario::{build, SimMission};
@@ -68,9 +68,6 @@ impl RunArgs {
         let out_dir = self.out.clone().unwrap_or_else(|| {
             PathBuf::from("runs").join(format!("{}-{}", spec.name, timestamp()))
         });
-        let terminal = std::io::stderr().is_terminal();
-        let quiet = self.quiet;
-        let mut last_line = -1.0f64;
         let dir = mission_dir(&self.mission);
         let (plant, start) = build(&file, &dir, self.seed.unwrap_or(spec.seed))
             .with_context(|| format!("starting {}", self.mission.display()))?;
@@ -78,26 +75,8 @@ impl RunArgs {
         let existed = out_dir.exists();
         let mut recorder = RunRecorder::create(&out_dir)
             .with_context(|| format!("creating the output directory {}", out_dir.display()))?;
-        let progress = |p: &Progress| {
-            if quiet {
-                return;
-            }
-            let mut err = std::io::stderr().lock();
-            if terminal {
-                let _ = write!(
-                    err,
-                    "\r{:>8.1} s  {:<20}  error {:>7.3} m   ",
-                    p.time_s, p.step, p.error_m
-                );
-            } else if p.time_s - last_line >= 30.0 {
-                last_line = p.time_s;
-                let _ = writeln!(
-                    err,
-                    "{:>8.1} s  {:<20}  error {:.3} m",
-                    p.time_s, p.step, p.error_m
-                );
-            }
-        };
+        let terminal = std::io::stderr().is_terminal();
+        let progress = progress_printer(terminal, self.quiet);
         let output = match run(spec, start, plant, &mut recorder, progress, |_| {}) {
             Ok(output) => output,
             Err(e) => {
@@ -108,66 +87,97 @@ impl RunArgs {
                 return Err(e).with_context(|| format!("starting {}", self.mission.display()));
             }
         };
-        if terminal && !quiet {
+        if terminal && !self.quiet {
             eprintln!();
         }
         let (summary, _files) = finish_report(recorder, &output)
             .with_context(|| format!("writing the report into {}", out_dir.display()))?;
-
-        let mut stdout = std::io::stdout().lock();
-        writeln!(
-            stdout,
-            "mission {}  seed {}  {:?} after {:.1} s{}",
-            summary.mission,
-            summary.seed,
-            summary.outcome,
-            summary.duration_s,
-            summary
-                .failure_detail
-                .as_ref()
-                .map_or(String::new(), |d| format!(": {d}"))
-        )?;
-        let mut t = Table::new(&[
-            ("step", Align::Left),
-            ("kind", Align::Left),
-            ("outcome", Align::Left),
-            ("time s", Align::Right),
-            ("retries", Align::Right),
-            ("dist MAE mm", Align::Right),
-            ("dist max mm", Align::Right),
-            ("heading MAE rad", Align::Right),
-        ]);
-        for s in &summary.steps {
-            let tr = s.metrics.tracking.as_ref();
-            let leg = s.metrics.leg_tracking_error_m.as_ref();
-            t.row([
-                s.name.clone(),
-                s.kind.clone(),
-                format!("{:?}", s.outcome).to_lowercase(),
-                format!("{:.1}", s.duration_s),
-                s.retries.to_string(),
-                tr.map(|x| x.distance_mae_m)
-                    .or(leg.map(|l| l.mean))
-                    .map_or(String::new(), |v| format!("{:.2}", v * 1000.0)),
-                tr.map(|x| x.distance_error_m.max)
-                    .or(leg.map(|l| l.max))
-                    .map_or(String::new(), |v| format!("{:.2}", v * 1000.0)),
-                tr.map_or(String::new(), |x| format!("{:.4}", x.heading_mae_rad)),
-            ]);
-        }
-        writeln!(stdout, "{t}")?;
-        writeln!(
-            stdout,
-            "MPC: {} solves ({} without an active bound), {} fallbacks, {:.1} iterations on average per Clarabel solve. Report: {}",
-            summary.metrics.mpc.solves,
-            summary.metrics.mpc.equality_solves,
-            summary.metrics.mpc.fallbacks,
-            summary.metrics.mpc.mean_iterations,
-            out_dir.display()
-        )?;
+        print_summary(&summary, &out_dir)?;
         Ok(match summary.outcome {
             Outcome::Success => ExitCode::SUCCESS,
             Outcome::Failure => ExitCode::from(1),
         })
     }
+}
+
+/// The progress callback of a run: a line rewritten in place on a terminal, a line every 30
+/// simulated seconds otherwise, nothing when `quiet`.
+fn progress_printer(terminal: bool, quiet: bool) -> impl FnMut(&Progress) {
+    let mut last_line = -1.0f64;
+    move |p: &Progress| {
+        if quiet {
+            return;
+        }
+        let mut err = std::io::stderr().lock();
+        if terminal {
+            let _ = write!(
+                err,
+                "\r{:>8.1} s  {:<20}  error {:>7.3} m   ",
+                p.time_s, p.step, p.error_m
+            );
+        } else if p.time_s - last_line >= 30.0 {
+            last_line = p.time_s;
+            let _ = writeln!(
+                err,
+                "{:>8.1} s  {:<20}  error {:.3} m",
+                p.time_s, p.step, p.error_m
+            );
+        }
+    }
+}
+
+/// Prints the run's outcome, its steps' table and the MPC line.
+fn print_summary(summary: &Summary, out_dir: &Path) -> anyhow::Result<()> {
+    let mut stdout = std::io::stdout().lock();
+    writeln!(
+        stdout,
+        "mission {}  seed {}  {:?} after {:.1} s{}",
+        summary.mission,
+        summary.seed,
+        summary.outcome,
+        summary.duration_s,
+        summary
+            .failure_detail
+            .as_ref()
+            .map_or(String::new(), |d| format!(": {d}"))
+    )?;
+    let mut t = Table::new(&[
+        ("step", Align::Left),
+        ("kind", Align::Left),
+        ("outcome", Align::Left),
+        ("time s", Align::Right),
+        ("retries", Align::Right),
+        ("dist MAE mm", Align::Right),
+        ("dist max mm", Align::Right),
+        ("heading MAE rad", Align::Right),
+    ]);
+    for s in &summary.steps {
+        let tr = s.metrics.tracking.as_ref();
+        let leg = s.metrics.leg_tracking_error_m.as_ref();
+        t.row([
+            s.name.clone(),
+            s.kind.clone(),
+            format!("{:?}", s.outcome).to_lowercase(),
+            format!("{:.1}", s.duration_s),
+            s.retries.to_string(),
+            tr.map(|x| x.distance_mae_m)
+                .or(leg.map(|l| l.mean))
+                .map_or(String::new(), |v| format!("{:.2}", v * 1000.0)),
+            tr.map(|x| x.distance_error_m.max)
+                .or(leg.map(|l| l.max))
+                .map_or(String::new(), |v| format!("{:.2}", v * 1000.0)),
+            tr.map_or(String::new(), |x| format!("{:.4}", x.heading_mae_rad)),
+        ]);
+    }
+    writeln!(stdout, "{t}")?;
+    writeln!(
+        stdout,
+        "MPC: {} solves ({} without an active bound), {} fallbacks, {:.1} iterations on average per Clarabel solve. Report: {}",
+        summary.metrics.mpc.solves,
+        summary.metrics.mpc.equality_solves,
+        summary.metrics.mpc.fallbacks,
+        summary.metrics.mpc.mean_iterations,
+        out_dir.display()
+    )?;
+    Ok(())
 }

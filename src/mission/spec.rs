@@ -1414,11 +1414,20 @@ impl MissionSpec {
             file: path.to_path_buf(),
             source,
         })?;
-        let spec: Self = crate::config::parse_yaml(&text, path)?;
+        Self::parse(&text, path)
+    }
+
+    /// [`MissionSpec::load`] of a file's `text` already read from `path` (which locates the
+    /// vehicle file and names the file in errors).
+    ///
+    /// # Errors
+    /// As [`MissionSpec::load`].
+    pub fn parse(text: &str, path: &Path) -> Result<Self, ConfigError> {
+        let spec: Self = crate::config::parse_yaml(text, path)?;
         if let (None, Some(file)) = (&spec.vehicle, &spec.vehicle_file) {
             let dir = path.parent().unwrap_or(Path::new(""));
             VehicleParams::load(&dir.join(file)).map_err(|error| {
-                let found = crate::config::locate_field(&text, "vehicle_file");
+                let found = crate::config::locate_field(text, "vehicle_file");
                 ConfigError::Referenced {
                     file: path.to_path_buf(),
                     line: found.map(|(l, _)| l),

@@ -97,11 +97,11 @@ impl SimMission {
     /// # Errors
     /// [`ConfigError`] with the file, line and column, from whichever reader rejects it.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let mission = MissionSpec::load(path)?;
         let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
             file: path.to_path_buf(),
             source,
         })?;
+        let mission = MissionSpec::parse(&text, path)?;
         let scenario = crate::config::parse_yaml(&text, path)?;
         Ok(Self { mission, scenario })
     }
