@@ -167,6 +167,37 @@ fn a_run_streams_each_row_and_event_as_it_happens() {
     }
 }
 
+/// A camera frame that arrives late is placed with the pose the boat had at its exposure: with
+/// a 0.2 s camera latency (the ideal twin otherwise) the yaw step settles as without one;
+/// placed with the pose at arrival, every frame seen while turning is off by the turn since
+/// its exposure, and the servo circles the tag until its timeout.
+#[test]
+fn a_late_frame_is_placed_at_its_exposure() {
+    use quadboat::perception::pipeline::PerceptionMode;
+    for place in [true, false] {
+        let mut file =
+            on_ideal_twin(SimMission::load(&missions_dir().join("visual-step-yaw.yaml")).unwrap());
+        file.scenario.sim.camera_latency_s = Some(0.2);
+        file.mission.perception.mode = PerceptionMode::Model;
+        file.mission.perception.place_at_exposure = place;
+        let out = run_sim(&file, None);
+        if place {
+            assert_eq!(out.outcome, Outcome::Success, "{:?}", out.failure_detail);
+            let m = &out.settle.iter().find(|(s, _)| s == "servo").unwrap().1;
+            let t = m.settling_time_s[2].expect("settled");
+            assert!(t < 5.0, "settling {t}");
+        } else {
+            assert_eq!(out.outcome, Outcome::Failure);
+            assert_eq!(
+                out.failure_reason,
+                Some(FailureReason::StepTimeout),
+                "{:?}",
+                out.failure_detail
+            );
+        }
+    }
+}
+
 #[test]
 fn visual_steps_settle_on_the_camera_alone() {
     // Paper: settling 10.8 s (x), 15.07 s (y), 15.70 s (yaw); MAE 16.1 mm, 17.9 mm, 0.0849 rad.

@@ -6,6 +6,7 @@
 //! - [`allocation`]: thrust directions and moment arms from the joints, the mapping matrix
 //!   `E`, and the saturating allocators.
 //! - [`pid`]: discrete PID loops and the paper's gain tables.
+//! - [`pose_history`]: the recent pose estimates, to place late sensor messages.
 //! - [`mpc`]: the paper's error-model MPC, solved as a sparse QP with Clarabel.
 //! - [`reference`](mod@reference): interim targets and time-parametrised reference trajectories.
 
@@ -14,6 +15,7 @@ pub mod figures;
 pub mod kinematics;
 pub mod mpc;
 pub mod pid;
+pub mod pose_history;
 pub mod posture;
 pub mod reference;
 pub mod velocity;

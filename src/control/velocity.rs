@@ -135,9 +135,21 @@ impl PoseFilter {
         }
     }
 
-    /// Advances the estimate by `dt_s` and corrects it with a fix, if there is one.
+    /// Advances the estimate by `dt_s` and corrects it with a fix taken now, if there is one.
     pub fn update(&mut self, fix: Option<&Pose2>, dt_s: f64) {
+        self.update_aged(fix, 0.0, dt_s);
+    }
+
+    /// Advances the estimate by `dt_s` and corrects it with a fix measured `fix_age_s` ago (a
+    /// latency), if there is one.
+    ///
+    /// The filter's estimate stays at the present: a late fix is compared with the estimate
+    /// carried back to its measurement time along the estimated rate, and the residual
+    /// corrects the present estimate. Without this a fix `fix_age_s` old is taken for the
+    /// present, and the estimate lags the vehicle by the latency times its speed.
+    pub fn update_aged(&mut self, fix: Option<&Pose2>, fix_age_s: f64, dt_s: f64) {
         let Some(prev) = self.pose else {
+            // The first fix starts the estimate (its rate is still unknown: zero).
             self.pose = fix.copied();
             return;
         };
@@ -148,7 +160,12 @@ impl PoseFilter {
         );
         let mut est = predicted;
         if let Some(f) = fix {
-            let mut r = f.as_vector() - predicted;
+            let at_fix = if fix_age_s > 0.0 {
+                predicted - self.rate * fix_age_s
+            } else {
+                predicted
+            };
+            let mut r = f.as_vector() - at_fix;
             r.z = wrap_angle(r.z);
             est += r * self.alpha;
             if dt_s > 0.0 {
@@ -233,5 +250,44 @@ mod tests {
         }
         let p = f.pose().unwrap();
         assert!((p.x_m - 0.3 * 5.09).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_late_fix_corrects_the_present_not_the_past() {
+        // Fixes 50 ms old at 50 Hz of a vehicle moving at (0.4, -0.2) m/s and turning at
+        // 0.3 rad/s: the aged filter estimates where it is now, the plain one where it was.
+        let dt = 0.02;
+        let age = 0.05;
+        let truth = |t: f64| Pose2::new(0.4 * t, -0.2 * t, wrap_angle(0.3 * t));
+        let mut aged = PoseFilter::for_fix_rate(50.0);
+        let mut plain = PoseFilter::for_fix_rate(50.0);
+        let mut t = 0.0;
+        for _ in 0..1000 {
+            t += dt;
+            let fix = truth(t - age);
+            aged.update_aged(Some(&fix), age, dt);
+            plain.update(Some(&fix), dt);
+        }
+        let now = truth(t).as_vector();
+        let err = |f: &PoseFilter| {
+            let mut d = f.pose().unwrap().as_vector() - now;
+            d.z = wrap_angle(d.z);
+            d
+        };
+        assert!(err(&aged).norm() < 1e-9, "{:?}", err(&aged));
+        // The plain filter is the latency times the rates behind.
+        let lag = err(&plain);
+        assert!((lag.x + 0.4 * age).abs() < 1e-9, "{lag:?}");
+        assert!((lag.y - 0.2 * age).abs() < 1e-9, "{lag:?}");
+        assert!((lag.z + 0.3 * age).abs() < 1e-9, "{lag:?}");
+        // Both estimate the same speed and turn rate.
+        for f in [&aged, &plain] {
+            let v = f.twist();
+            assert!(
+                (v.u_mps.hypot(v.v_mps) - 0.4f64.hypot(0.2)).abs() < 1e-9,
+                "{v:?}"
+            );
+            assert!((v.r_radps - 0.3).abs() < 1e-9, "{v:?}");
+        }
     }
 }

@@ -5,14 +5,21 @@
 //! Everything here comes from the plant's sensors or from the mission; nothing from a
 //! simulator's truth.
 
+use crate::control::pose_history::PoseHistory;
 use crate::control::velocity::PoseFilter;
 use crate::mission::motion::Motion;
 use crate::mission::spec::MissionSpec;
 use crate::model::{Pose2, Posture, SimTime, VehicleParams};
 use crate::perception::estimator::TargetEstimate;
 use crate::perception::pipeline::{FilterFrame, Pipeline, TrackedTag, VisionStats};
+use crate::plant::Stamped;
 use crate::telemetry::{Event, EventKind};
 use std::str::FromStr;
+
+/// How far back the engine keeps its pose estimates, s: past any camera latency the
+/// simulator models (0.5 s at most) with room for a delay fault; an older frame is placed with
+/// the oldest estimate kept.
+pub const POSE_HISTORY_S: f64 = 2.0;
 
 /// The engine's state (module docs).
 pub struct Engine<'a> {
@@ -22,6 +29,10 @@ pub struct Engine<'a> {
     pub vehicle: &'a VehicleParams,
     /// The pose filter over the pose fixes.
     pub filter: PoseFilter,
+    /// The filter's estimates of the last [`POSE_HISTORY_S`], one per tick.
+    pub pose_history: PoseHistory,
+    /// The stamp of the latest pose fix the filter took.
+    pub last_fix_time: Option<SimTime>,
     /// The mission's start pose: the estimate until the first fix arrives.
     pub start_pose: Pose2,
     /// The mission's start posture.
@@ -58,6 +69,8 @@ impl<'a> Engine<'a> {
             spec,
             vehicle,
             filter: PoseFilter::for_fix_rate(spec.localization.rate_hz),
+            pose_history: PoseHistory::new(POSE_HISTORY_S),
+            last_fix_time: None,
             start_pose,
             start_posture,
             encoders: start_posture,
@@ -75,6 +88,28 @@ impl<'a> Engine<'a> {
     /// The estimated pose: the filter's, or the start pose before the first fix.
     pub fn pose(&self) -> Pose2 {
         self.filter.pose().unwrap_or(self.start_pose)
+    }
+
+    /// Advances the pose filter by one tick of `dt_s` at `now`, correcting it with `fix` if
+    /// that is newer than every fix taken before (a repeated message, as from a frozen link,
+    /// carries nothing new), through the fix's age; records the estimate in the pose history
+    /// and returns it.
+    pub fn fuse_pose_fix(
+        &mut self,
+        fix: Option<&Stamped<Pose2>>,
+        now: SimTime,
+        dt_s: f64,
+    ) -> Pose2 {
+        let fresh = fix.filter(|f| self.last_fix_time.is_none_or(|t| f.time > t));
+        if let Some(f) = fresh {
+            self.last_fix_time = Some(f.time);
+        }
+        let age_s = fresh.map_or(0.0, |f| now.0.saturating_sub(f.time.0) as f64 / 1e9);
+        self.filter
+            .update_aged(fresh.map(|f| &f.value), age_s, dt_s);
+        let pose = self.pose();
+        self.pose_history.push(now, pose);
+        pose
     }
 
     /// Records an event.

@@ -403,9 +403,7 @@ impl<P: Plant> Run<'_, P> {
         if let Some(fix) = &s.pose_fix {
             self.failsafes.heard(Stream::PoseFix, fix.time);
         }
-        self.engine
-            .filter
-            .update(s.pose_fix.as_ref().map(|f| &f.value), dt);
+        let pose = self.engine.fuse_pose_fix(s.pose_fix.as_ref(), s.time, dt);
         if let Some(j) = s.joints {
             self.failsafes.heard(Stream::Joints, j.time);
             self.engine.encoders = j.value;
@@ -417,7 +415,11 @@ impl<P: Plant> Run<'_, P> {
         self.bumps = s.bumps.iter().map(|b| b.value).collect();
         let camera = s.camera?;
         self.failsafes.heard(Stream::Camera, camera.time());
-        let pose = self.engine.pose();
+        let pose = if self.spec.perception.place_at_exposure {
+            self.engine.pose_history.at(camera.time()).unwrap_or(pose)
+        } else {
+            pose
+        };
         let (_, pipeline) = self.engine.vision.as_mut()?;
         Some(pipeline.observe(camera, &pose))
     }

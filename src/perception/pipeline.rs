@@ -126,6 +126,11 @@ pub struct PerceptionSpec {
     /// empty water costs several times a tracked frame; at 15 Hz and 3, a tag coming into view
     /// is found at most two frames (0.13 s) later.
     pub search_every_frames: u32,
+    /// Place each camera observation with the vehicle's estimated pose at its exposure time
+    /// (from the engine's pose history) rather than the pose when it arrives. A frame that
+    /// arrives 0.1 s late while the boat turns at 0.5 rad/s is otherwise placed 3 degrees
+    /// off (and at 0.42 m ahead, 2 cm to the side). `false` is the paper's method.
+    pub place_at_exposure: bool,
 }
 
 impl Default for PerceptionSpec {
@@ -139,6 +144,7 @@ impl Default for PerceptionSpec {
             roi_tracking: true,
             roi_margin_px: 48.0,
             search_every_frames: 3,
+            place_at_exposure: true,
         }
     }
 }
