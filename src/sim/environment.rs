@@ -295,7 +295,7 @@ pub struct Environment {
 /// `x' = a x + sigma sqrt(1 - a^2) w` with `a = exp(-dt / tau)`, the coefficients computed
 /// once per step length.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct GaussMarkov {
+pub(crate) struct GaussMarkov {
     sigma: f64,
     tau_s: f64,
     dt_s: f64,
@@ -304,7 +304,8 @@ struct GaussMarkov {
 }
 
 impl GaussMarkov {
-    fn new(sigma: f64, tau_s: f64) -> Self {
+    /// A process of stationary standard deviation `sigma` and correlation time `tau_s`.
+    pub(crate) fn new(sigma: f64, tau_s: f64) -> Self {
         Self {
             sigma,
             tau_s,
@@ -314,7 +315,8 @@ impl GaussMarkov {
         }
     }
 
-    fn step(&mut self, x: f64, dt_s: f64, rng: &mut ChaCha8Rng) -> f64 {
+    /// The process `dt_s` after the value `x` (zero, and no draw, when `sigma` is zero).
+    pub(crate) fn step(&mut self, x: f64, dt_s: f64, rng: &mut ChaCha8Rng) -> f64 {
         if self.sigma <= 0.0 {
             return 0.0;
         }

@@ -34,7 +34,7 @@ use crate::sim::environment::{
     CurrentParams, Environment, EnvironmentParams, WaveMotion, WaveParams, WindParams,
 };
 use crate::sim::geometry::Obb;
-use crate::sim::realism::Realism;
+use crate::sim::realism::{Disturbance, Realism};
 use crate::sim::sensors::{body_pose_3d, PoseFixParams, PoseSensor};
 use crate::sim::world::{Collision, Contact, VehicleFootprint, VehiclePart, World, WorldParams};
 use nalgebra::{Isometry3, Matrix3x4, Translation3, UnitQuaternion, Vector2, Vector3, Vector4};
@@ -212,6 +212,8 @@ pub struct SimPlant {
     duty_step_pct: f64,
     /// Frame drops: the probability and their random stream.
     frame_drop: Option<(f64, ChaCha8Rng)>,
+    /// The unmodelled force and moment (none in the ideal twin).
+    disturbance: Option<Disturbance>,
     dynamics: Dynamics,
     environment: Environment,
     world: World,
@@ -383,6 +385,7 @@ impl SimPlant {
                     ChaCha8Rng::seed_from_u64(stream_seed(seed, 5)),
                 )
             }),
+            disturbance: Disturbance::new(&realism, stream_seed(seed, 7)),
             environment: Environment::new(sim.environment, stream_seed(seed, 1)),
             world: World::new(sim.world),
             thrusters: ThrusterBank::new(&vehicle.thruster, &vehicle.actuators)
@@ -649,7 +652,11 @@ impl SimPlant {
                 &self.hydro,
             );
         }
-        let tau_waves = self.wave_wrench;
+        let mut tau_waves = self.wave_wrench;
+        if let Some(d) = &mut self.disturbance {
+            d.advance(dt);
+            tau_waves += d.wrench_body(self.state.pose.yaw_rad);
+        }
         let current = self.environment.current_inertial();
         let env = &self.environment;
         let hydro = &self.hydro;

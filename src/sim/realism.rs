@@ -24,14 +24,19 @@
 //! - thruster dead band, reverse efficiency, thrust noise and PWM resolution:
 //!   [`crate::sim::actuators::ThrusterBank`] and the plant's duty-to-thrust step;
 //! - joint backlash: [`crate::sim::actuators::JointServos`] (the encoders read the motor side);
+//! - the unmodelled disturbance: [`Disturbance`], added to the plant's forces each physics
+//!   step;
 //! - hydrodynamic uncertainty: the plant's coefficients, drawn once per run from its seed
 //!   ([`Realism::perturbed_hydro`]), around a yaw damping recalibrated to the plant's weaker
 //!   astern thrust ([`Realism::plant_hydro`]).
 
 use crate::config::{check_range, RangeError, Validate};
 use crate::model::hydro::HydroParams;
-use rand::Rng;
+use crate::sim::environment::GaussMarkov;
+use nalgebra::Vector3;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 /// A named set of [`Realism`] values.
@@ -121,6 +126,15 @@ realism_fields! {
     /// Half-width of the uniform relative error of each of the plant's added-mass, inertia and
     /// damping coefficients against the vehicle file's, drawn once per run. Range 0-0.5.
     hydro_uncertainty_fraction: [0.0, 0.5],
+    /// Standard deviation of the unmodelled force on the hull per horizontal axis (inertial
+    /// frame), N: the water's circulation and the boat's own waves reflected by the pool
+    /// walls, which the wave and current models do not carry. A first-order Gauss-Markov
+    /// process per axis. Range 0-10.
+    disturbance_force_n: [0.0, 10.0],
+    /// Standard deviation of the unmodelled yaw moment, N m (the same process). Range 0-5.
+    disturbance_moment_nm: [0.0, 5.0],
+    /// Correlation time of the unmodelled force and moment, s. Range 0.1-60.
+    disturbance_tau_s: [0.1, 60.0],
 }
 
 impl Realism {
@@ -138,13 +152,16 @@ impl Realism {
             pwm_duty_step_pct: 0.0,
             joint_backlash_rad: 0.0,
             hydro_uncertainty_fraction: 0.0,
+            disturbance_force_n: 0.0,
+            disturbance_moment_nm: 0.0,
+            disturbance_tau_s: 1.0,
         }
     }
 
     /// The calibrated twin's values (SIM_VALIDATION.md: each value, its range and source).
     pub fn calibrated() -> Self {
         Self {
-            camera_latency_s: 0.10,
+            camera_latency_s: 0.06,
             camera_frame_drop_probability: 0.02,
             camera_exposure_s: 0.01,
             pose_fix_latency_s: 0.02,
@@ -155,6 +172,11 @@ impl Realism {
             pwm_duty_step_pct: 100.0 / 4096.0,
             joint_backlash_rad: 0.5f64.to_radians(),
             hydro_uncertainty_fraction: 0.2,
+            // The camera latency above and these three: fitted to the paper's tracking and
+            // visual steps (scripts/calibrate, SIM_VALIDATION.md).
+            disturbance_force_n: 1.0,
+            disturbance_moment_nm: 0.1,
+            disturbance_tau_s: 3.0,
         }
     }
 
@@ -214,6 +236,58 @@ impl Realism {
     }
 }
 
+/// The unmodelled force and yaw moment on the hull ([`Realism::disturbance_force_n`]): a
+/// first-order Gauss-Markov process per component, stepped exactly, started from a draw of its
+/// stationary distribution, on its own random stream.
+#[derive(Debug, Clone)]
+pub struct Disturbance {
+    force: GaussMarkov,
+    moment: GaussMarkov,
+    /// `[X, Y]` inertial, N, and `N`, N m.
+    value: Vector3<f64>,
+    rng: ChaCha8Rng,
+}
+
+impl Disturbance {
+    /// The disturbance `realism` asks for, seeded by `seed`; `None` when it asks for none.
+    pub fn new(realism: &Realism, seed: u64) -> Option<Self> {
+        let (f, m, tau) = (
+            realism.disturbance_force_n,
+            realism.disturbance_moment_nm,
+            realism.disturbance_tau_s,
+        );
+        if f <= 0.0 && m <= 0.0 {
+            return None;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut normal = || -> f64 { StandardNormal.sample(&mut rng) };
+        let value = Vector3::new(normal() * f, normal() * f, normal() * m);
+        Some(Self {
+            force: GaussMarkov::new(f, tau),
+            moment: GaussMarkov::new(m, tau),
+            value,
+            rng,
+        })
+    }
+
+    /// Advances the process by `dt_s`.
+    pub fn advance(&mut self, dt_s: f64) {
+        let v = self.value;
+        self.value = Vector3::new(
+            self.force.step(v.x, dt_s, &mut self.rng),
+            self.force.step(v.y, dt_s, &mut self.rng),
+            self.moment.step(v.z, dt_s, &mut self.rng),
+        );
+    }
+
+    /// The wrench in the body frame of a vehicle heading `yaw_rad`: `[X, Y, N]`.
+    pub fn wrench_body(&self, yaw_rad: f64) -> Vector3<f64> {
+        let (s, c) = yaw_rad.sin_cos();
+        let v = self.value;
+        Vector3::new(c * v.x + s * v.y, -s * v.x + c * v.y, v.z)
+    }
+}
+
 impl Default for Realism {
     /// [`Realism::ideal`]: the simulator on its own has no imperfections; a mission file's
     /// `sim:` section defaults to the calibrated profile ([`SimSection`]).
@@ -231,7 +305,6 @@ impl Validate for SimSection {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::SeedableRng;
 
     #[test]
     fn profiles_are_valid_and_overrides_replace_only_their_field() {
@@ -262,6 +335,49 @@ mod tests {
         let section: SimSection =
             serde_yaml::from_str("thruster_reverse_efficiency: 0.0\n").unwrap();
         assert!(section.validate().is_err());
+    }
+
+    /// The disturbance is the Gauss-Markov process it claims: over 20,000 correlation times
+    /// each component's standard deviation is its sigma and its autocorrelation one
+    /// correlation time apart is 1/e, within the sampling error (about 1 % and 0.01).
+    #[test]
+    fn the_disturbance_has_its_sigma_and_correlation_time() {
+        let r = Realism {
+            disturbance_force_n: 2.0,
+            disturbance_moment_nm: 0.5,
+            disturbance_tau_s: 0.5,
+            ..Realism::ideal()
+        };
+        assert!(Disturbance::new(&Realism::ideal(), 1).is_none());
+        let mut d = Disturbance::new(&r, 7).unwrap();
+        let dt = 0.05;
+        let lag = 10; // one correlation time
+        let n = 200_000;
+        let mut xs = Vec::with_capacity(n);
+        for _ in 0..n {
+            d.advance(dt);
+            xs.push(d.wrench_body(0.0));
+        }
+        for (axis, sigma) in [(0, 2.0), (1, 2.0), (2, 0.5)] {
+            let v: Vec<f64> = xs.iter().map(|w| w[axis]).collect();
+            let var = v.iter().map(|x| x * x).sum::<f64>() / n as f64;
+            assert!(
+                (var.sqrt() / sigma - 1.0).abs() < 0.03,
+                "axis {axis}: {}",
+                var.sqrt()
+            );
+            let cov = v.iter().zip(&v[lag..]).map(|(a, b)| a * b).sum::<f64>() / (n - lag) as f64;
+            let rho = cov / var;
+            assert!(
+                (rho - (-1.0f64).exp()).abs() < 0.03,
+                "axis {axis}: rho {rho}"
+            );
+        }
+        // The force is inertial: seen from a boat heading north it is turned by -90 deg.
+        let w0 = d.wrench_body(0.0);
+        let w90 = d.wrench_body(std::f64::consts::FRAC_PI_2);
+        assert!((w90.x - w0.y).abs() < 1e-12 && (w90.y + w0.x).abs() < 1e-12);
+        assert_eq!(w90.z, w0.z);
     }
 
     #[test]
