@@ -275,6 +275,58 @@ fn an_output_is_not_overwritten_or_mixed_with_another_campaign() {
     );
 }
 
+/// One writer per output folder: while another process holds the folder's lock, `eval` and
+/// `eval merge` into it exit 2 naming the holder and write nothing; a merge refuses a shard
+/// still being written; once the holder is gone (as when a run is killed) the next run takes
+/// the folder over and says whose lock it was.
+#[test]
+fn an_output_folder_has_one_writer_and_a_dead_writers_lock_is_taken_over() {
+    use quadboat::eval::lock::{OutputLock, LOCK_FILE};
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("out");
+    let held = OutputLock::acquire(&dir).unwrap();
+    let out = eval(&dir, &["--trials", "1"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let pid = format!("pid {}", std::process::id());
+    assert!(
+        err.contains("being written by another") && err.contains(&pid),
+        "{err}"
+    );
+    assert!(
+        !dir.join(TRIALS_FILE).exists(),
+        "the refused run wrote trials"
+    );
+
+    let shard = tmp.path().join("shard");
+    ok(&eval(&shard, &["--trials", "1"]));
+    let shard_lock = OutputLock::acquire(&shard).unwrap();
+    let merged = tmp.path().join("merged");
+    let out = quadboat(&[
+        "eval",
+        "merge",
+        shard.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("being written by another"), "{err}");
+    drop(shard_lock);
+
+    // A killed holder leaves its name in the file and no lock (its exit released it).
+    drop(held);
+    let dead = "pid 4194303 on elsewhere, since 1 s after the Unix epoch";
+    std::fs::write(dir.join(LOCK_FILE), format!("{dead}\n")).unwrap();
+    let out = eval(&dir, &["--trials", "1"]);
+    ok(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("taken over") && err.contains(dead), "{err}");
+    // Released in order at the end: the file is empty and the folder free.
+    assert_eq!(read(&dir.join(LOCK_FILE)), "");
+    OutputLock::check_free(&dir).unwrap();
+}
+
 /// `# expect: <fragment> @ <line>` of an invalid campaign file.
 fn expectation(path: &Path) -> (String, usize) {
     let text = read(path);

@@ -174,6 +174,16 @@ fn print_summary(summary: &CampaignSummary, out_dir: &Path) -> anyhow::Result<()
     Ok(())
 }
 
+/// Says on stderr that the output folder's lock was left by a writer that did not release it.
+fn note_taken_over(holder: Option<&str>, out_dir: &Path) {
+    if let Some(h) = holder {
+        eprintln!(
+            "note: {} was locked by a run that ended without releasing it ({h}); taken over",
+            out_dir.display()
+        );
+    }
+}
+
 impl EvalArgs {
     /// Runs the campaign (or the merge) and prints its summary.
     pub fn execute(self) -> anyhow::Result<ExitCode> {
@@ -216,6 +226,7 @@ impl EvalArgs {
             eprintln!();
         }
         let outcome = result.with_context(|| format!("running {}", file.display()))?;
+        note_taken_over(outcome.taken_over.as_deref(), &out_dir);
         print_summary(&outcome.summary, &out_dir)?;
         println!(
             "{} trials run now in {:.1} s wall time.",
@@ -238,6 +249,7 @@ impl MergeArgs {
         });
         let outcome = merge_outputs(&self.dirs, &out_dir, self.campaign.as_deref())
             .context("merging campaign outputs")?;
+        note_taken_over(outcome.taken_over.as_deref(), &out_dir);
         print_summary(&outcome.summary, &out_dir)?;
         Ok(ExitCode::SUCCESS)
     }

@@ -1,8 +1,10 @@
 //! Offline evaluation: Monte Carlo campaigns over a base mission ([`spec`]), their parameter
 //! distributions and per-trial seeds ([`sample`]), running them in parallel with results
 //! appended as trials finish ([`runner`]) as trial records ([`record`]), and their
-//! statistics ([`stats`]) and reports ([`report`]).
+//! statistics ([`stats`]) and reports ([`report`]); one writer per output folder
+//! ([`lock`]).
 
+pub mod lock;
 pub mod record;
 pub mod report;
 pub mod runner;

@@ -9,6 +9,7 @@
 //! sharding or resumption.
 
 use crate::config::{worker_count, RangeError};
+use crate::eval::lock::{LockError, OutputLock};
 use crate::eval::report::{write_reports, CampaignSummary, ReportError};
 use crate::eval::sample::{parameter_rng, trial_seed};
 use crate::eval::spec::{
@@ -180,6 +181,9 @@ pub enum EvalError {
     /// The reports could not be written (the trial records are kept).
     #[error(transparent)]
     Report(#[from] ReportError),
+    /// Another process writes the output folder (or a folder to merge), or its lock failed.
+    #[error(transparent)]
+    Lock(#[from] LockError),
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> EvalError + '_ {
@@ -385,6 +389,9 @@ pub struct CampaignOutcome {
     pub summary: CampaignSummary,
     /// Trials run now (not resumed).
     pub ran: usize,
+    /// The writer named by the output folder's lock file, when that writer had died without
+    /// releasing it (a killed run) and this run took the folder over.
+    pub taken_over: Option<String>,
 }
 
 /// Checks the options a run is given beside its campaign file, before any work: the trial
@@ -415,6 +422,7 @@ pub fn run_campaign(
 ) -> Result<CampaignOutcome, EvalError> {
     let trials = options.trials.unwrap_or(campaign.spec.trials);
     check_options(options, trials)?;
+    let lock = OutputLock::acquire(out_dir)?;
     let points = campaign.sweep_points();
     let meta = Meta {
         campaign: campaign.spec.name.clone(),
@@ -536,6 +544,7 @@ pub fn run_campaign(
         records,
         summary,
         ran: todo.len(),
+        taken_over: lock.taken_over().map(str::to_string),
     })
 }
 
@@ -579,6 +588,7 @@ pub fn merge_outputs(
 ) -> Result<CampaignOutcome, EvalError> {
     let mut metas = Vec::new();
     for d in dirs {
+        OutputLock::check_free(d)?;
         metas.push((d, read_meta(d)?));
     }
     let Some((first_dir, first)) = metas.first().cloned() else {
@@ -624,7 +634,7 @@ pub fn merge_outputs(
         records.extend(read_trials(&d.join(TRIALS_FILE), false)?);
     }
     let records = sorted_unique(records);
-    std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
+    let lock = OutputLock::acquire(out_dir)?;
     write_meta(
         out_dir,
         &Meta {
@@ -644,6 +654,7 @@ pub fn merge_outputs(
         records,
         summary,
         ran: 0,
+        taken_over: lock.taken_over().map(str::to_string),
     })
 }
 
