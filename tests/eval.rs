@@ -327,6 +327,103 @@ fn an_output_folder_has_one_writer_and_a_dead_writers_lock_is_taken_over() {
     OutputLock::check_free(&dir).unwrap();
 }
 
+fn merge(dirs: &[&Path], out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["eval".to_string(), "merge".to_string()];
+    args.extend(dirs.iter().map(|d| d.to_str().unwrap().to_string()));
+    args.extend(["--out".to_string(), out.to_str().unwrap().to_string()]);
+    args.extend(extra.iter().map(|s| s.to_string()));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    quadboat(&args)
+}
+
+fn fails_with(out: &Output, fragments: &[&str]) {
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    for f in fragments {
+        assert!(err.contains(f), "`{f}` not in: {err}");
+    }
+}
+
+/// A merge checks what it is given: two of three shards is refused naming the missing one
+/// unless `--partial`, whose summary then counts the missing trials; a shard given twice, or
+/// shards of two shardings, are refused; so is a record outside the campaign's trials.
+#[test]
+fn a_merge_refuses_missing_duplicated_or_foreign_trials() {
+    let tmp = tempfile::tempdir().unwrap();
+    let shard = |k: &str| {
+        let d = tmp.path().join(format!("s{}", k.replace('/', "of")));
+        ok(&eval(&d, &["--shard", k, "--jobs", "1"]));
+        d
+    };
+    let (a, b, c) = (shard("0/3"), shard("1/3"), shard("2/3"));
+    let out = tmp.path().join("m");
+    fails_with(
+        &merge(&[&a, &b], &out, &[]),
+        &["of the campaign's 8 trials", "2/3", "--partial"],
+    );
+    assert!(!out.join("summary.json").exists());
+    ok(&merge(&[&a, &b], &out, &["--partial"]));
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(&out.join("summary.json"))).unwrap();
+    let in_c = read_trials(&c.join(TRIALS_FILE), false).unwrap().len() as u64;
+    assert_eq!(summary["partial"]["missing_trials"], in_c);
+    assert_eq!(summary["partial"]["missing_shards"][0], "2/3");
+    assert_eq!(summary["trials"].as_u64(), Some(8 - in_c));
+    assert!(read(&out.join("report.md")).contains("**Partial:**"));
+    // All three: complete, and no partial mark.
+    let whole = tmp.path().join("whole");
+    ok(&merge(&[&a, &b, &c], &whole, &[]));
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(&whole.join("summary.json"))).unwrap();
+    assert_eq!(summary["trials"], 8);
+    assert!(summary.get("partial").is_none());
+
+    fails_with(
+        &merge(&[&a, &b, &b], &tmp.path().join("d"), &[]),
+        &["give each shard once"],
+    );
+    let half = tmp.path().join("half");
+    ok(&eval(&half, &["--shard", "1/2", "--jobs", "1"]));
+    fails_with(
+        &merge(&[&a, &half], &tmp.path().join("e"), &[]),
+        &["one sharding"],
+    );
+
+    // A record edited to a trial the campaign does not have.
+    let lines = read(&c.join(TRIALS_FILE));
+    let first = lines.lines().next().unwrap();
+    let forged: serde_json::Value = serde_json::from_str(first).unwrap();
+    let mut forged = forged;
+    forged["index"] = serde_json::json!(999);
+    std::fs::write(c.join(TRIALS_FILE), format!("{lines}{forged}\n")).unwrap();
+    fails_with(
+        &merge(&[&a, &b, &c], &tmp.path().join("f"), &[]),
+        &["trial 999", "outside"],
+    );
+}
+
+/// Resuming with fewer trials per point than the output holds is refused (it would leave
+/// finished trials out of the summary); with more it extends the output, and its meta says so.
+#[test]
+fn a_resume_with_another_trial_count_extends_or_refuses() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("out");
+    ok(&eval(&dir, &["--trials", "2"]));
+    fails_with(
+        &eval(&dir, &["--resume", "--trials", "1"]),
+        &["holds 2 trials per point", "--trials 2 or more"],
+    );
+    ok(&eval(&dir, &["--resume", "--trials", "3"]));
+    let meta: serde_json::Value = serde_json::from_str(&read(&dir.join("meta.json"))).unwrap();
+    assert_eq!(meta["trials"], 3);
+    assert_eq!(read_trials(&dir.join(TRIALS_FILE), false).unwrap().len(), 6);
+}
+
 /// `# expect: <fragment> @ <line>` of an invalid campaign file.
 fn expectation(path: &Path) -> (String, usize) {
     let text = read(path);

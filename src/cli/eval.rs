@@ -65,6 +65,9 @@ pub struct MergeArgs {
     /// The campaign file, when it has moved since the shards ran.
     #[arg(long)]
     pub campaign: Option<PathBuf>,
+    /// Merge even when shards or trials are missing (the summary says which).
+    #[arg(long)]
+    pub partial: bool,
 }
 
 fn fmt_duration(s: f64) -> String {
@@ -247,7 +250,7 @@ impl MergeArgs {
                 .to_string();
             PathBuf::from(format!("{first}-merged"))
         });
-        let outcome = merge_outputs(&self.dirs, &out_dir, self.campaign.as_deref())
+        let outcome = merge_outputs(&self.dirs, &out_dir, self.campaign.as_deref(), self.partial)
             .context("merging campaign outputs")?;
         note_taken_over(outcome.taken_over.as_deref(), &out_dir);
         print_summary(&outcome.summary, &out_dir)?;

@@ -157,6 +157,17 @@ pub struct SweepSummary {
     pub points: Vec<PointSummary>,
 }
 
+/// What a merge allowed to be incomplete (`eval merge --partial`) lacks.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Partial {
+    /// Trials of the campaign without a record in the merged outputs.
+    pub missing_trials: u64,
+    /// Of the campaign's trials in all.
+    pub of_trials: u64,
+    /// The shards (`K/N`) that none of the merged outputs ran.
+    pub missing_shards: Vec<String>,
+}
+
 /// `summary.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CampaignSummary {
@@ -174,6 +185,9 @@ pub struct CampaignSummary {
     /// Per sweep point (absent without a sweep).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sweep: Option<SweepSummary>,
+    /// Present when the summary is of an incomplete merge: what it lacks.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub partial: Option<Partial>,
 }
 
 impl CampaignSummary {
@@ -220,6 +234,7 @@ impl CampaignSummary {
             },
             overall: TrialStats::of(records),
             sweep,
+            partial: None,
         }
     }
 }
@@ -234,7 +249,23 @@ pub fn write_reports(
     campaign: &Campaign,
     records: &[TrialRecord],
 ) -> Result<CampaignSummary, ReportError> {
-    let summary = CampaignSummary::of(campaign, records);
+    write_partial_reports(dir, campaign, records, None)
+}
+
+/// [`write_reports`] of an incomplete merge: the summary says what it lacks.
+///
+/// # Errors
+/// [`ReportError`] naming the file.
+pub fn write_partial_reports(
+    dir: &Path,
+    campaign: &Campaign,
+    records: &[TrialRecord],
+    partial: Option<Partial>,
+) -> Result<CampaignSummary, ReportError> {
+    let summary = CampaignSummary {
+        partial,
+        ..CampaignSummary::of(campaign, records)
+    };
     write_json(dir, "summary.json", &summary)?;
     let mut plots = Vec::new();
     if let Some(sweep) = &summary.sweep {
@@ -304,6 +335,19 @@ fn markdown(s: &CampaignSummary, plots: &[(&str, &str)]) -> String {
         "Mission `{}`, perception `{}`, campaign seed {}. Intervals are Wilson score 95 %.\n",
         s.mission, s.perception, s.seed
     );
+    if let Some(p) = &s.partial {
+        let shards = if p.missing_shards.is_empty() {
+            String::new()
+        } else {
+            format!(" (shards {} not merged)", p.missing_shards.join(", "))
+        };
+        let _ = writeln!(
+            md,
+            "**Partial:** {} of the campaign's {} trials are missing{shards}; every figure \
+             below is of the trials present.\n",
+            p.missing_trials, p.of_trials
+        );
+    }
     let _ = writeln!(md, "## Overall\n");
     let _ = writeln!(
         md,

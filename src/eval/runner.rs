@@ -10,7 +10,9 @@
 
 use crate::config::{worker_count, RangeError};
 use crate::eval::lock::{LockError, OutputLock};
-use crate::eval::report::{write_reports, CampaignSummary, ReportError};
+use crate::eval::report::{
+    write_partial_reports, write_reports, CampaignSummary, Partial, ReportError,
+};
 use crate::eval::sample::{parameter_rng, trial_seed};
 use crate::eval::spec::{
     mission_from_value, resolve_alias, set_path, Campaign, CampaignError, MAX_TRIALS,
@@ -454,6 +456,17 @@ pub fn run_campaign(
                     ),
                 });
             }
+            if meta.trials < old.trials {
+                return Err(EvalError::Mismatch {
+                    dir: out_dir.to_path_buf(),
+                    message: format!(
+                        "holds {} trials per point; resuming with --trials {} would leave the \
+                         rest out of its summary: resume with --trials {} or more (more extends \
+                         it), or run into a fresh --out",
+                        old.trials, meta.trials, old.trials
+                    ),
+                });
+            }
             if old.shard != meta.shard {
                 return Err(EvalError::Mismatch {
                     dir: out_dir.to_path_buf(),
@@ -578,13 +591,20 @@ impl Writer {
 /// Merges the outputs of shards (or any runs) of one campaign into `out_dir`: their trial
 /// records, deduplicated and sorted, into one `trials.jsonl`, and the reports.
 ///
+/// The outputs must cover the campaign: every shard of one sharding once (or a whole run),
+/// every trial of every point present, no record outside the campaign's points and trials.
+/// With `partial` an incomplete set is merged and its summary says what is missing.
+///
 /// # Errors
 /// [`EvalError::Mismatch`] when the outputs come from different campaigns or trial counts,
-/// or the campaign file no longer matches them; I/O and report errors.
+/// the campaign file no longer matches them, a shard is given twice or the shards are of
+/// different shardings, or (without `partial`) trials are missing; [`EvalError::BadFile`]
+/// for a record outside the campaign; I/O and report errors.
 pub fn merge_outputs(
     dirs: &[PathBuf],
     out_dir: &Path,
     campaign_file: Option<&Path>,
+    partial: bool,
 ) -> Result<CampaignOutcome, EvalError> {
     let mut metas = Vec::new();
     for d in dirs {
@@ -629,11 +649,51 @@ pub fn merge_outputs(
             ),
         });
     }
+    let missing_shards = missing_shards(&metas)?;
     let mut records = Vec::new();
     for d in dirs {
-        records.extend(read_trials(&d.join(TRIALS_FILE), false)?);
+        let path = d.join(TRIALS_FILE);
+        let read = read_trials(&path, false)?;
+        if let Some(r) = read
+            .iter()
+            .find(|r| r.point >= first.points || r.index >= first.trials)
+        {
+            return Err(EvalError::BadFile {
+                path,
+                line: 0,
+                message: format!(
+                    "a record of trial {} of point {}, outside the campaign's {} points of {} \
+                     trials: this file was edited or comes from another campaign",
+                    r.index, r.point, first.points, first.trials
+                ),
+            });
+        }
+        records.extend(read);
     }
     let records = sorted_unique(records);
+    let expected = first.points as u64 * first.trials;
+    let missing_trials = expected - records.len() as u64;
+    if missing_trials > 0 && !partial {
+        let shards = if missing_shards.is_empty() {
+            String::new()
+        } else {
+            format!(" (shards {} are not among them)", missing_shards.join(", "))
+        };
+        return Err(EvalError::Mismatch {
+            dir: out_dir.to_path_buf(),
+            message: format!(
+                "the outputs hold {} of the campaign's {expected} trials{shards}: merge every \
+                 shard, resume the unfinished ones, or pass --partial to merge what there is \
+                 (its summary then says what is missing)",
+                records.len()
+            ),
+        });
+    }
+    let partial = (missing_trials > 0).then(|| Partial {
+        missing_trials,
+        of_trials: expected,
+        missing_shards,
+    });
     let lock = OutputLock::acquire(out_dir)?;
     write_meta(
         out_dir,
@@ -649,13 +709,53 @@ pub fn merge_outputs(
         text.push('\n');
     }
     std::fs::write(&trials_path, text).map_err(io_err(&trials_path))?;
-    let summary = write_reports(out_dir, &campaign, &records)?;
+    let summary = write_partial_reports(out_dir, &campaign, &records, partial)?;
     Ok(CampaignOutcome {
         records,
         summary,
         ran: 0,
         taken_over: lock.taken_over().map(str::to_string),
     })
+}
+
+/// The shards of one sharding that none of `metas` ran (none when one of them is a whole
+/// run).
+///
+/// # Errors
+/// [`EvalError::Mismatch`] for a shard given twice or shards of different shardings.
+fn missing_shards(metas: &[(&PathBuf, Meta)]) -> Result<Vec<String>, EvalError> {
+    let mut seen: BTreeMap<u64, &PathBuf> = BTreeMap::new();
+    let mut count = None;
+    for (dir, meta) in metas {
+        let Some(shard) = meta.shard else {
+            return Ok(Vec::new());
+        };
+        if count.is_some_and(|c| c != shard.count) {
+            return Err(EvalError::Mismatch {
+                dir: (*dir).clone(),
+                message: format!(
+                    "ran shard {shard}, but another output ran a shard of {} shards: merge the \
+                     shards of one sharding",
+                    count.unwrap_or_default()
+                ),
+            });
+        }
+        count = Some(shard.count);
+        if let Some(other) = seen.insert(shard.index, dir) {
+            return Err(EvalError::Mismatch {
+                dir: (*dir).clone(),
+                message: format!(
+                    "ran shard {shard}, as {} did: give each shard once",
+                    other.display()
+                ),
+            });
+        }
+    }
+    let count = count.unwrap_or(0);
+    Ok((0..count)
+        .filter(|k| !seen.contains_key(k))
+        .map(|index| Shard { index, count }.to_string())
+        .collect())
 }
 
 #[cfg(test)]
