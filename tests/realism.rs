@@ -259,3 +259,48 @@ fn the_plant_yaw_damping_follows_its_astern_thrust() {
     assert_eq!(h.damping_surge_quad, nominal.damping_surge_quad);
     assert_eq!(h.yaw_inertia_kgm2, nominal.yaw_inertia_kgm2);
 }
+
+/// The unmodelled disturbance reaches the hull as an inertial force at the body centre and a
+/// yaw moment: with the force alone a boat at rest with its thrusters off drifts without
+/// turning (the hulls' added masses are the same in surge and sway, so no Munk moment turns
+/// it, and the windage's yaw coefficient is zeroed: the air's drag on a boat drifting at an
+/// angle would); with the
+/// moment alone it turns on the spot; the same seed gives the same motion and the ideal twin
+/// none at all.
+#[test]
+fn the_unmodelled_disturbance_pushes_and_turns_a_boat_at_rest() {
+    let drift = |realism: Realism, seed: u64| {
+        let mut vehicle = VehicleParams::default();
+        vehicle.hydro.wind_cn = 0.0;
+        let mut p = SimPlant::new(
+            vehicle,
+            open_water(realism),
+            Pose2::default(),
+            Posture::fully_actuated(),
+            seed,
+        )
+        .unwrap();
+        p.actuate(&Commands::stop());
+        tick(&mut p, 30.0, |_, _| {});
+        p.truth().unwrap().pose
+    };
+    let force = Realism {
+        disturbance_force_n: 2.0,
+        disturbance_tau_s: 3.0,
+        ..Realism::ideal()
+    };
+    let moment = Realism {
+        disturbance_moment_nm: 0.3,
+        disturbance_tau_s: 3.0,
+        ..Realism::ideal()
+    };
+    let pushed = drift(force, 1);
+    assert!(pushed.x_m.hypot(pushed.y_m) > 0.05, "{pushed:?}");
+    assert!(pushed.yaw_rad.abs() < 1e-9, "{pushed:?}");
+    assert_eq!(pushed, drift(force, 1));
+    assert_ne!(pushed, drift(force, 2));
+    let turned = drift(moment, 1);
+    assert!(turned.yaw_rad.abs() > 0.02, "{turned:?}");
+    assert!(turned.x_m.hypot(turned.y_m) < 1e-9, "{turned:?}");
+    assert_eq!(drift(Realism::ideal(), 1), Pose2::default());
+}

@@ -1,5 +1,5 @@
 //! The engine's recent pose estimates, so that a sensor message that arrives late (a camera
-//! frame detected 0.1 s after its exposure) can be placed with the pose the vehicle had when
+//! frame detected 60 ms after its exposure) can be placed with the pose the vehicle had when
 //! it was measured rather than the pose it has when the message arrives.
 //!
 //! The history keeps one estimate per control tick over a bounded window and interpolates
@@ -25,10 +25,15 @@ impl PoseHistory {
     }
 
     /// Records the estimate at `time`, forgetting what is older than the window. An estimate
-    /// earlier than the latest one replaces the history (time went backwards: a new run).
+    /// at the latest time replaces it; one earlier than the latest replaces the history (time
+    /// went backwards: a new run).
     pub fn push(&mut self, time: SimTime, pose: Pose2) {
-        if self.entries.back().is_some_and(|(t, _)| *t >= time) {
-            self.entries.clear();
+        match self.entries.back() {
+            Some((t, _)) if *t == time => {
+                self.entries.pop_back();
+            }
+            Some((t, _)) if *t > time => self.entries.clear(),
+            _ => {}
         }
         self.entries.push_back((time, pose));
         let oldest = time.0.saturating_sub(self.window_ns);
@@ -98,6 +103,10 @@ mod tests {
         assert_eq!(h.at(ms(900)).unwrap().x_m, 45.0);
         assert_eq!(h.at(ms(100)).unwrap().x_m, 45.0);
         assert!(h.entries.len() <= 6, "{}", h.entries.len());
+        // The same time again replaces the latest estimate only.
+        h.push(ms(1000), Pose2::new(99.0, 0.0, 0.0));
+        assert_eq!(h.at(ms(1000)).unwrap().x_m, 99.0);
+        assert_eq!(h.at(ms(990)).unwrap().x_m, 0.5 * (49.0 + 99.0));
         // Time going backwards starts over.
         h.push(ms(0), Pose2::new(-1.0, 0.0, 0.0));
         assert_eq!(h.at(ms(1000)).unwrap().x_m, -1.0);

@@ -144,8 +144,12 @@ impl PoseFilter {
     /// latency), if there is one.
     ///
     /// The filter's estimate stays at the present: a late fix is compared with the estimate
-    /// carried back to its measurement time along the estimated rate, and the residual
-    /// corrects the present estimate. Without this a fix `fix_age_s` old is taken for the
+    /// carried back to its measurement time along the estimated rate, and the correction is
+    /// made there and carried forward: the position by its own correction plus the rate's
+    /// correction times the age. That is the alpha-beta filter run at the fixes' times and
+    /// extrapolated to the present, stable for any age (correcting the present position
+    /// alone feeds the rate error back through the age, and diverges once the age exceeds
+    /// `alpha / beta` ticks). Without any of this a fix `fix_age_s` old is taken for the
     /// present, and the estimate lags the vehicle by the latency times its speed.
     pub fn update_aged(&mut self, fix: Option<&Pose2>, fix_age_s: f64, dt_s: f64) {
         let Some(prev) = self.pose else {
@@ -169,7 +173,11 @@ impl PoseFilter {
             r.z = wrap_angle(r.z);
             est += r * self.alpha;
             if dt_s > 0.0 {
-                self.rate += r * (self.beta / dt_s);
+                let rate_correction = r * (self.beta / dt_s);
+                if fix_age_s > 0.0 {
+                    est += rate_correction * fix_age_s;
+                }
+                self.rate += rate_correction;
             }
         }
         self.pose = Some(Pose2::new(est.x, est.y, wrap_angle(est.z)));
@@ -254,10 +262,17 @@ mod tests {
 
     #[test]
     fn a_late_fix_corrects_the_present_not_the_past() {
-        // Fixes 50 ms old at 50 Hz of a vehicle moving at (0.4, -0.2) m/s and turning at
-        // 0.3 rad/s: the aged filter estimates where it is now, the plain one where it was.
+        // Fixes 50 ms and 0.3 s old at 50 Hz of a vehicle moving at (0.4, -0.2) m/s and
+        // turning at 0.3 rad/s: the aged filter estimates where it is now, the plain one
+        // where it was. At 0.3 s (past alpha / beta = 5 ticks) a filter that corrects only
+        // the present position diverges.
+        for age in [0.05, 0.3] {
+            late_fixes_of_a_steady_turn(age);
+        }
+    }
+
+    fn late_fixes_of_a_steady_turn(age: f64) {
         let dt = 0.02;
-        let age = 0.05;
         let truth = |t: f64| Pose2::new(0.4 * t, -0.2 * t, wrap_angle(0.3 * t));
         let mut aged = PoseFilter::for_fix_rate(50.0);
         let mut plain = PoseFilter::for_fix_rate(50.0);

@@ -128,8 +128,8 @@ pub struct PerceptionSpec {
     pub search_every_frames: u32,
     /// Place each camera observation with the vehicle's estimated pose at its exposure time
     /// (from the engine's pose history) rather than the pose when it arrives. A frame that
-    /// arrives 0.1 s late while the boat turns at 0.5 rad/s is otherwise placed 3 degrees
-    /// off (and at 0.42 m ahead, 2 cm to the side). `false` is the paper's method.
+    /// arrives 60 ms late while the boat turns at 0.5 rad/s is otherwise placed 1.7 degrees
+    /// off (and at 0.42 m ahead, 1.3 cm to the side). `false` is the paper's method.
     pub place_at_exposure: bool,
 }
 
