@@ -100,7 +100,7 @@ impl Loop {
     /// One control period; returns the iteration count of the solve.
     fn step(&mut self) -> u32 {
         let reference = &self.refs[self.tick % self.refs.len()];
-        if self.tick % self.refs.len() == 0 {
+        if self.tick.is_multiple_of(self.refs.len()) {
             // Wrapping the reference table: restart the vehicle from the same offset.
             self.pose = pose_from_error(&Vector3::new(0.15, 0.125, 0.49), &reference[0].pose);
             self.mpc.reset();

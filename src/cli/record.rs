@@ -113,7 +113,7 @@ impl RecordArgs {
             |_| {},
             |f| {
                 seen += 1;
-                if write_error.is_some() || (seen - 1) % self.every != 0 {
+                if write_error.is_some() || !(seen - 1).is_multiple_of(self.every) {
                     return;
                 }
                 let truth = FrameTruth {

@@ -466,7 +466,7 @@ pub fn replay(
             match item {
                 FrameItem::Frame(f) => {
                     frames_seen += 1;
-                    if (frames_seen - 1) % settings.every != 0 {
+                    if !(frames_seen - 1).is_multiple_of(settings.every) {
                         not_selected += 1;
                         continue;
                     }

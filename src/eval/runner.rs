@@ -689,7 +689,7 @@ pub fn merge_outputs(
             ),
         });
     }
-    let partial = (missing_trials > 0).then(|| Partial {
+    let partial = (missing_trials > 0).then_some(Partial {
         missing_trials,
         of_trials: expected,
         missing_shards,

@@ -65,7 +65,7 @@ impl Period {
 
     /// True when an event of this period falls at `t` (every multiple of the period).
     pub fn is_due(self, t: SimTime) -> bool {
-        t.0 % self.0 == 0
+        t.0.is_multiple_of(self.0)
     }
 }
 
