@@ -478,6 +478,68 @@ fn euroc_reader_on_a_hand_made_folder() {
     );
 }
 
+/// An index entry must name a file inside `cam0/data/`: `../` or an absolute path is skipped
+/// as a bad record naming its line, never read. Without an index the listing is in time
+/// order, also when the time stamps have different numbers of digits (a text sort would put
+/// `1000` before `999` and skip it as out of order).
+#[test]
+fn index_entries_stay_inside_the_dataset_and_listings_sort_by_time() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("ds");
+    let outside = tmp.path().join("outside.png");
+    image::GrayImage::from_pixel(752, 480, image::Luma([7u8]))
+        .save(&outside)
+        .unwrap();
+    hand_made(
+        &dir,
+        &format!(
+            "#timestamp [ns],filename\n1403636579763555584,1403636579763555584.png\n\
+             1403636579783555584,../../outside.png\n1403636579793555584,{}\n\
+             1403636579813555456,1403636579813555456.png\n",
+            outside.display()
+        ),
+    );
+    let items: Vec<FrameItem> = open_dir(&dir).frames.collect();
+    let read: Vec<u64> = items
+        .iter()
+        .filter_map(|i| match i {
+            FrameItem::Frame(f) => Some(f.timestamp_ns),
+            FrameItem::Skip(_) => None,
+        })
+        .collect();
+    assert_eq!(read, [1403636579763555584, 1403636579813555456]);
+    let skips: Vec<_> = items
+        .iter()
+        .filter_map(|i| match i {
+            FrameItem::Skip(s) => Some(s),
+            FrameItem::Frame(_) => None,
+        })
+        .collect();
+    assert_eq!(skips.len(), 2, "{skips:?}");
+    for (s, line) in skips.iter().zip([3, 4]) {
+        assert_eq!(s.reason, SkipReason::BadRecord);
+        assert_eq!(s.place, format!("cam0/data.csv:{line}"));
+        assert!(s.detail.contains("leaves cam0/data/"), "{}", s.detail);
+    }
+
+    std::fs::remove_file(dir.join("cam0/data.csv")).unwrap();
+    for f in std::fs::read_dir(dir.join("cam0/data")).unwrap() {
+        std::fs::remove_file(f.unwrap().path()).unwrap();
+    }
+    let img = image::GrayImage::from_pixel(752, 480, image::Luma([9u8]));
+    for t in [999u64, 1000, 20_000] {
+        img.save(dir.join(format!("cam0/data/{t}.png"))).unwrap();
+    }
+    let listed: Vec<u64> = open_dir(&dir)
+        .frames
+        .map(|i| match i {
+            FrameItem::Frame(f) => f.timestamp_ns,
+            FrameItem::Skip(s) => panic!("{s:?}"),
+        })
+        .collect();
+    assert_eq!(listed, [999, 1000, 20_000]);
+}
+
 #[test]
 fn bad_frames_are_counted_with_reasons_and_replay_goes_on() {
     let tmp = tempfile::tempdir().unwrap();

@@ -381,13 +381,17 @@ fn read_index(dir: &Path) -> Result<Vec<IndexEntry>, DatasetError> {
                 )));
                 continue;
             }
-            out.push(parse_timestamp(parts[0], &place).map(|t| {
-                (
-                    t,
-                    data_dir.join(parts[1]),
-                    format!("cam0/data/{}", parts[1]),
-                )
-            }));
+            out.push(
+                parse_timestamp(parts[0], &place)
+                    .and_then(|t| inside_data_dir(parts[1], &place).map(|_| t))
+                    .map(|t| {
+                        (
+                            t,
+                            data_dir.join(parts[1]),
+                            format!("cam0/data/{}", parts[1]),
+                        )
+                    }),
+            );
         }
         return Ok(out);
     }
@@ -405,8 +409,7 @@ fn read_index(dir: &Path) -> Result<Vec<IndexEntry>, DatasetError> {
             l.ends_with(".png") || l.ends_with(".jpg") || l.ends_with(".jpeg")
         })
         .collect();
-    names.sort();
-    Ok(names
+    let mut entries: Vec<IndexEntry> = names
         .into_iter()
         .map(|n| {
             let place = format!("cam0/data/{n}");
@@ -422,7 +425,35 @@ fn read_index(dir: &Path) -> Result<Vec<IndexEntry>, DatasetError> {
                     )
                 })
         })
-        .collect())
+        .collect();
+    // In time order: names of time stamps with different numbers of digits do not sort as
+    // text (`999.png` after `1000.png`). Names that are not time stamps come first, by name.
+    entries.sort_by(|a, b| match (a, b) {
+        (Ok(x), Ok(y)) => x.0.cmp(&y.0).then_with(|| x.2.cmp(&y.2)),
+        (Err(x), Err(y)) => x.place.cmp(&y.place),
+        (Err(_), Ok(_)) => std::cmp::Ordering::Less,
+        (Ok(_), Err(_)) => std::cmp::Ordering::Greater,
+    });
+    Ok(entries)
+}
+
+/// Checks that an index entry's file name stays inside `cam0/data/`: a relative path of
+/// normal components only (no `..`, no root, no drive).
+fn inside_data_dir(name: &str, place: &str) -> Result<(), Skip> {
+    use std::path::Component;
+    let path = Path::new(name);
+    let normal = path.components().all(|c| matches!(c, Component::Normal(_)));
+    if normal && path.components().next().is_some() {
+        Ok(())
+    } else {
+        Err(bad_record(
+            place.to_string(),
+            format!(
+                "the file name `{name}` leaves cam0/data/: name an image inside the dataset's \
+                 cam0/data/ folder, relative to it"
+            ),
+        ))
+    }
 }
 
 /// Opens a folder dataset.
