@@ -540,6 +540,34 @@ fn index_entries_stay_inside_the_dataset_and_listings_sort_by_time() {
     assert_eq!(listed, [999, 1000, 20_000]);
 }
 
+/// An image file larger than any frame of any camera is skipped unread, as `too_large`.
+#[test]
+fn an_oversized_image_file_is_skipped_unread() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    hand_made(
+        dir,
+        "1403636579763555584,1403636579763555584.png\n1403636579813555456,1403636579813555456.png\n",
+    );
+    let big = std::fs::OpenOptions::new()
+        .write(true)
+        .open(dir.join("cam0/data/1403636579813555456.png"))
+        .unwrap();
+    big.set_len(quadboat::dataset::MAX_IMAGE_FILE_BYTES + 1)
+        .unwrap();
+    drop(big);
+    let skips: Vec<_> = open_dir(dir)
+        .frames
+        .filter_map(|i| match i {
+            FrameItem::Frame(f) => f.decode().err(),
+            FrameItem::Skip(s) => Some(s),
+        })
+        .collect();
+    assert_eq!(skips.len(), 1, "{skips:?}");
+    assert_eq!(skips[0].reason, SkipReason::TooLarge);
+    assert!(skips[0].detail.contains("not read"), "{}", skips[0].detail);
+}
+
 #[test]
 fn bad_frames_are_counted_with_reasons_and_replay_goes_on() {
     let tmp = tempfile::tempdir().unwrap();

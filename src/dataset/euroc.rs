@@ -401,7 +401,7 @@ fn read_index(dir: &Path) -> Result<Vec<IndexEntry>, DatasetError> {
             "cannot list the images ({e}); a dataset folder needs cam0/data.csv or cam0/data/"
         ),
     })?;
-    let mut names: Vec<String> = listing
+    let names: Vec<String> = listing
         .filter_map(|e| e.ok())
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .filter(|n| {

@@ -294,6 +294,8 @@ pub enum SkipReason {
     BadRecord,
     /// A message could not be decoded or a frame not be read from the container.
     BadMessage,
+    /// The image (by its header) or its file is larger than any camera's frame: not decoded.
+    TooLarge,
 }
 
 impl SkipReason {
@@ -307,6 +309,7 @@ impl SkipReason {
             Self::UnknownEncoding => "unknown_encoding",
             Self::BadRecord => "bad_record",
             Self::BadMessage => "bad_message",
+            Self::TooLarge => "too_large",
         }
     }
 }
@@ -487,6 +490,14 @@ impl<I: Iterator<Item = FrameItem>> Iterator for TimeOrder<I> {
     }
 }
 
+/// The largest image side decoded, px: a camera file or mission camera allows at most 4096 px
+/// a side, so a larger image cannot match its camera, and it is refused from its header
+/// before any decoding (a small PNG can claim 20000 x 20000 px, 1.5 GB decoded).
+pub const MAX_IMAGE_SIDE_PX: u32 = 4096;
+
+/// The largest image file read, bytes (a 4096 x 4096 PNG of noise is about 17 MB).
+pub const MAX_IMAGE_FILE_BYTES: u64 = 64 << 20;
+
 /// Decodes PNG or JPEG bytes to grey; the error names the problem.
 pub(crate) fn decode_encoded(bytes: &[u8]) -> Result<GrayImage, (SkipReason, String)> {
     let format = image::guess_format(bytes).map_err(|_| {
@@ -499,6 +510,23 @@ pub(crate) fn decode_encoded(bytes: &[u8]) -> Result<GrayImage, (SkipReason, Str
         return Err((
             SkipReason::UnknownEncoding,
             format!("{format:?} images are not supported; use PNG or JPEG"),
+        ));
+    }
+    let (width, height) = image::ImageReader::with_format(std::io::Cursor::new(bytes), format)
+        .into_dimensions()
+        .map_err(|e| {
+            (
+                SkipReason::CorruptImage,
+                format!("cannot read the {format:?} header: {e} (corrupt or truncated)"),
+            )
+        })?;
+    if width > MAX_IMAGE_SIDE_PX || height > MAX_IMAGE_SIDE_PX {
+        return Err((
+            SkipReason::TooLarge,
+            format!(
+                "the {format:?} header says {width} x {height} px, more than the \
+                 {MAX_IMAGE_SIDE_PX} px a side of any camera; not decoded"
+            ),
         ));
     }
     let img = image::load_from_memory_with_format(bytes, format).map_err(|e| {
@@ -514,6 +542,28 @@ pub(crate) fn decode_encoded(bytes: &[u8]) -> Result<GrayImage, (SkipReason, Str
     Ok(gray)
 }
 
+/// The bytes of an image file, refused unread when larger than [`MAX_IMAGE_FILE_BYTES`].
+fn read_image_file(path: &Path) -> Result<Vec<u8>, (SkipReason, String)> {
+    let missing = |e: std::io::Error| {
+        (
+            SkipReason::MissingFile,
+            format!("cannot read {}: {e}", path.display()),
+        )
+    };
+    let size = std::fs::metadata(path).map_err(missing)?.len();
+    if size > MAX_IMAGE_FILE_BYTES {
+        return Err((
+            SkipReason::TooLarge,
+            format!(
+                "{} is {size} bytes, more than the {MAX_IMAGE_FILE_BYTES} an image file may \
+                 have; not read",
+                path.display()
+            ),
+        ));
+    }
+    std::fs::read(path).map_err(missing)
+}
+
 impl RawFrame {
     /// Decodes the image to grey.
     ///
@@ -521,13 +571,7 @@ impl RawFrame {
     /// A [`Skip`] naming the frame and why: missing file, corrupt data, unknown encoding.
     pub fn decode(self) -> Result<Frame, Skip> {
         let result = match self.payload {
-            Payload::File(ref path) => match std::fs::read(path) {
-                Ok(bytes) => decode_encoded(&bytes),
-                Err(e) => Err((
-                    SkipReason::MissingFile,
-                    format!("cannot read {}: {e}", path.display()),
-                )),
-            },
+            Payload::File(ref path) => read_image_file(path).and_then(|b| decode_encoded(&b)),
             Payload::Encoded(ref bytes) => decode_encoded(bytes),
             Payload::Raw(ref raw) => raw.to_gray(),
             Payload::Decoded(ref img) => Ok(img.clone()),
@@ -661,5 +705,47 @@ mod tests {
         let (r, _) = decode_encoded(&png[..png.len() / 2]).unwrap_err();
         assert_eq!(r, SkipReason::CorruptImage);
         assert_eq!(decode_encoded(&png).unwrap().dimensions(), (8, 8));
+    }
+
+    /// CRC-32 (ISO-HDLC, as PNG chunks use), bit by bit.
+    fn crc32(bytes: &[u8]) -> u32 {
+        let mut c = 0xFFFF_FFFFu32;
+        for b in bytes {
+            c ^= u32::from(*b);
+            for _ in 0..8 {
+                c = if c & 1 != 0 {
+                    0xEDB8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+        }
+        !c
+    }
+
+    /// A PNG whose header claims 20000 x 20000 px (its data is the 8 x 8 image's) is refused
+    /// from the header as too large, not decoded (decoding would find it corrupt); the
+    /// largest side allowed still goes on to the decoder.
+    #[test]
+    fn an_image_larger_than_any_camera_is_refused_from_its_header() {
+        assert_eq!(crc32(b"IEND"), 0xAE42_6082);
+        let mut png = Vec::new();
+        image::DynamicImage::ImageLuma8(GrayImage::new(8, 8))
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .unwrap();
+        let claim = |w: u32, h: u32| {
+            let mut p = png.clone();
+            // Signature (8), IHDR length (4), "IHDR" (4), then width and height.
+            p[16..20].copy_from_slice(&w.to_be_bytes());
+            p[20..24].copy_from_slice(&h.to_be_bytes());
+            let crc = crc32(&p[12..29]);
+            p[29..33].copy_from_slice(&crc.to_be_bytes());
+            p
+        };
+        let (r, detail) = decode_encoded(&claim(20_000, 20_000)).unwrap_err();
+        assert_eq!(r, SkipReason::TooLarge, "{detail}");
+        assert!(detail.contains("20000 x 20000"), "{detail}");
+        let (r, detail) = decode_encoded(&claim(MAX_IMAGE_SIDE_PX, 8)).unwrap_err();
+        assert_eq!(r, SkipReason::CorruptImage, "{detail}");
     }
 }
