@@ -756,6 +756,19 @@ fn bad_bags_are_reported() {
     }))
     .unwrap();
 
+    // A text file named .mcap: not an MCAP file, said as such.
+    let text = tmp.path().join("notes.mcap");
+    std::fs::write(tmp.path().join("notes.yaml"), &sidecar).unwrap();
+    std::fs::write(&text, "these are my notes, not a bag\n").unwrap();
+    let Err(e) = open(&text, &OpenOptions::default()) else {
+        panic!("a text file opened as a bag")
+    };
+    let msg = e.to_string();
+    assert!(
+        msg.contains("notes.mcap") && msg.contains("not an MCAP file"),
+        "{msg}"
+    );
+
     // No image topic at all: an error listing what there is.
     let bag = tmp.path().join("imu.mcap");
     std::fs::write(tmp.path().join("imu.yaml"), &sidecar).unwrap();

@@ -44,6 +44,9 @@ fn list(topics: &BTreeMap<String, TopicInfo>) -> String {
         .join(", ")
 }
 
+/// The first bytes of every MCAP file (the MCAP specification's magic, version 0).
+const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
 fn is_image(schema: &str) -> bool {
     schema == IMAGE || schema == COMPRESSED
 }
@@ -64,6 +67,15 @@ pub fn open(path: &Path, options: &OpenOptions) -> Result<Dataset, DatasetError>
         file: path.to_path_buf(),
         message: format!("not a readable MCAP file: {e}"),
     };
+    if !bytes.starts_with(MCAP_MAGIC) {
+        return Err(DatasetError::Io {
+            file: path.to_path_buf(),
+            message: "not an MCAP file: it does not start with the MCAP magic bytes \
+                      (\\x89MCAP0\\r\\n); record ROS 2 bags with the MCAP storage \
+                      (`ros2 bag record -s mcap`), or give a dataset folder or a video"
+                .into(),
+        });
+    }
     // First pass: channels, counts, the first CameraInfo of each topic.
     let mut topics: BTreeMap<String, TopicInfo> = BTreeMap::new();
     let mut infos: BTreeMap<String, Vec<u8>> = BTreeMap::new();
