@@ -240,11 +240,43 @@ fn location(line: Option<usize>, column: Option<usize>) -> String {
 /// # Errors
 /// [`ConfigError`] naming the file, and the line and column where known.
 pub fn load_yaml<T: DeserializeOwned + Validate>(path: &Path) -> Result<T, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+    parse_yaml(&read_text(path)?, path)
+}
+
+/// Reads a configuration file as UTF-8 text.
+///
+/// # Errors
+/// [`ConfigError::Io`] when it cannot be read; [`ConfigError::Parse`] with the line and
+/// column of the first byte that is not UTF-8.
+pub fn read_text(path: &Path) -> Result<String, ConfigError> {
+    let bytes = std::fs::read(path).map_err(|source| ConfigError::Io {
         file: path.to_path_buf(),
         source,
     })?;
-    parse_yaml(&text, path)
+    String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let at = e.utf8_error().valid_up_to();
+        let before = &bytes[..at];
+        let line = before.iter().filter(|b| **b == b'\n').count() + 1;
+        let line_start = before
+            .iter()
+            .rposition(|b| *b == b'\n')
+            .map_or(0, |i| i + 1);
+        // The column in characters, as YAML errors count them.
+        let column = String::from_utf8_lossy(&before[line_start..])
+            .chars()
+            .count()
+            + 1;
+        ConfigError::Parse {
+            file: path.to_path_buf(),
+            line: Some(line),
+            column: Some(column),
+            message: format!(
+                "byte 0x{:02X} is not UTF-8 text: save the file as UTF-8",
+                bytes[at]
+            ),
+        }
+    })
 }
 
 /// Parses and validates YAML text; `origin` names the source in errors.
@@ -443,6 +475,33 @@ pub fn locate_field(text: &str, path: &str) -> Option<(usize, usize)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A byte that is not UTF-8 is reported at its line and column (in characters, after a
+    /// two-byte character earlier on its line), with the byte and the fix.
+    #[test]
+    fn text_that_is_not_utf8_is_located() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.yaml");
+        std::fs::write(&path, b"name: x\nnote: \xc3\xa9t\xe9\n").unwrap();
+        let err = read_text(&path).unwrap_err();
+        let ConfigError::Parse {
+            line,
+            column,
+            message,
+            ..
+        } = &err
+        else {
+            panic!("{err}")
+        };
+        assert_eq!((*line, *column), (Some(2), Some(9)), "{err}");
+        assert!(
+            message.contains("0xE9") && message.contains("UTF-8"),
+            "{message}"
+        );
+        assert!(err.to_string().contains("m.yaml:2:9"), "{err}");
+        std::fs::write(&path, "name: \u{e9}t\u{e9}\n").unwrap();
+        assert_eq!(read_text(&path).unwrap(), "name: \u{e9}t\u{e9}\n");
+    }
 
     #[derive(Debug, PartialEq, serde::Serialize, serde::Deserialize)]
     struct Angles {

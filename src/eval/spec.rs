@@ -486,10 +486,7 @@ pub struct Campaign {
 /// Reads a mission document as a YAML tree, and checks it as a [`SimMission`].
 fn load_mission(path: &Path) -> Result<Value, ConfigError> {
     SimMission::load(path)?;
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-        file: path.to_path_buf(),
-        source,
-    })?;
+    let text = crate::config::read_text(path)?;
     serde_yaml::from_str(&text).map_err(|e| ConfigError::Parse {
         file: path.to_path_buf(),
         line: e.location().map(|l| l.line()),
@@ -514,10 +511,7 @@ impl Campaign {
     /// # Errors
     /// [`CampaignError`] naming the campaign file, the line and the field.
     pub fn load(file: &Path) -> Result<Self, CampaignError> {
-        let text = std::fs::read_to_string(file).map_err(|source| ConfigError::Io {
-            file: file.to_path_buf(),
-            source,
-        })?;
+        let text = crate::config::read_text(file)?;
         let spec: CampaignSpec = crate::config::parse_yaml(&text, file)?;
         let dir = file.parent().unwrap_or(Path::new(""));
         let mission_file = dir.join(&spec.mission);

@@ -1416,10 +1416,7 @@ impl MissionSpec {
     /// [`ConfigError`] with the file, line and column; for a bad vehicle file,
     /// [`ConfigError::Referenced`] at the `vehicle_file` line, holding the vehicle file's error.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-            file: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::config::read_text(path)?;
         Self::parse(&text, path)
     }
 

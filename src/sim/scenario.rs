@@ -104,10 +104,7 @@ impl SimMission {
     /// # Errors
     /// [`ConfigError`] with the file, line and column, from whichever reader rejects it.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-            file: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::config::read_text(path)?;
         let mission = MissionSpec::parse(&text, path)?;
         let scenario = crate::config::parse_yaml(&text, path)?;
         Ok(Self { mission, scenario })
