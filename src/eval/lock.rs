@@ -100,10 +100,12 @@ impl OutputLock {
     /// [`LockError::Held`] naming the writer when it is.
     pub fn check_free(dir: &Path) -> Result<(), LockError> {
         let path = dir.join(LOCK_FILE);
-        let Ok(mut file) = OpenOptions::new().read(true).write(true).open(&path) else {
+        // Read only, and a shared lock: a folder of finished shards may be read-only, and
+        // two checks need not exclude each other.
+        let Ok(mut file) = File::open(&path) else {
             return Ok(());
         };
-        match file.try_lock() {
+        match file.try_lock_shared() {
             Err(TryLockError::WouldBlock) => Err(LockError::Held {
                 dir: dir.to_path_buf(),
                 holder: holder_of(&mut file),

@@ -411,6 +411,59 @@ fn check_options(options: &RunOptions, trials: u64) -> Result<(), EvalError> {
         .map_err(EvalError::Options)
 }
 
+/// The trials an output folder already holds, to skip: none for a fresh folder.
+///
+/// # Errors
+/// [`EvalError::Existing`] when it holds results and `resume` is off;
+/// [`EvalError::Mismatch`] when resuming another campaign, fewer trials per point than it
+/// holds, or another shard; read errors.
+fn finished_trials(
+    out_dir: &Path,
+    meta: &Meta,
+    resume: bool,
+) -> Result<Vec<TrialRecord>, EvalError> {
+    let trials_path = out_dir.join(TRIALS_FILE);
+    if !trials_path.exists() {
+        return Ok(Vec::new());
+    }
+    if !resume {
+        if read_trials(&trials_path, false)?.is_empty() {
+            return Ok(Vec::new());
+        }
+        return Err(EvalError::Existing {
+            dir: out_dir.to_path_buf(),
+        });
+    }
+    let old = read_meta(out_dir)?;
+    let mismatch = |message: String| EvalError::Mismatch {
+        dir: out_dir.to_path_buf(),
+        message,
+    };
+    if old.campaign_hash != meta.campaign_hash {
+        return Err(mismatch(format!(
+            "holds campaign `{}` (hash {}), not `{}` as now written (hash {}): the campaign or \
+             its mission changed; run into a fresh --out",
+            old.campaign, old.campaign_hash, meta.campaign, meta.campaign_hash
+        )));
+    }
+    if meta.trials < old.trials {
+        return Err(mismatch(format!(
+            "holds {} trials per point; resuming with --trials {} would leave the rest out of \
+             its summary: resume with --trials {} or more (more extends it), or run into a \
+             fresh --out",
+            old.trials, meta.trials, old.trials
+        )));
+    }
+    if old.shard != meta.shard {
+        return Err(mismatch(format!(
+            "was run as shard {}, not {}: resume with the same --shard",
+            old.shard.map_or("(none)".into(), |s| s.to_string()),
+            meta.shard.map_or("(none)".into(), |s| s.to_string())
+        )));
+    }
+    read_trials(&trials_path, true)
+}
+
 /// Runs a campaign (or one shard of it) into `out_dir` and writes its reports.
 /// `progress` is called after each finished trial, from the writer.
 ///
@@ -435,51 +488,7 @@ pub fn run_campaign(
         shard: options.shard,
     };
     let trials_path = out_dir.join(TRIALS_FILE);
-    let mut done = Vec::new();
-    if trials_path.exists() {
-        if !options.resume {
-            let existing = read_trials(&trials_path, false)?;
-            if !existing.is_empty() {
-                return Err(EvalError::Existing {
-                    dir: out_dir.to_path_buf(),
-                });
-            }
-        } else {
-            let old = read_meta(out_dir)?;
-            if old.campaign_hash != meta.campaign_hash {
-                return Err(EvalError::Mismatch {
-                    dir: out_dir.to_path_buf(),
-                    message: format!(
-                        "holds campaign `{}` (hash {}), not `{}` as now written (hash {}): \
-                         the campaign or its mission changed; run into a fresh --out",
-                        old.campaign, old.campaign_hash, meta.campaign, meta.campaign_hash
-                    ),
-                });
-            }
-            if meta.trials < old.trials {
-                return Err(EvalError::Mismatch {
-                    dir: out_dir.to_path_buf(),
-                    message: format!(
-                        "holds {} trials per point; resuming with --trials {} would leave the \
-                         rest out of its summary: resume with --trials {} or more (more extends \
-                         it), or run into a fresh --out",
-                        old.trials, meta.trials, old.trials
-                    ),
-                });
-            }
-            if old.shard != meta.shard {
-                return Err(EvalError::Mismatch {
-                    dir: out_dir.to_path_buf(),
-                    message: format!(
-                        "was run as shard {}, not {}: resume with the same --shard",
-                        old.shard.map_or("(none)".into(), |s| s.to_string()),
-                        meta.shard.map_or("(none)".into(), |s| s.to_string())
-                    ),
-                });
-            }
-            done = read_trials(&trials_path, true)?;
-        }
-    }
+    let mut done = finished_trials(out_dir, &meta, options.resume)?;
     std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
     write_meta(out_dir, &meta)?;
 
@@ -490,8 +499,7 @@ pub fn run_campaign(
         .map(|(_, id)| id)
         .collect();
     let planned: BTreeSet<TrialId> = all.iter().copied().collect();
-    // Records of trials outside this plan (a larger --trials earlier) are kept in the file
-    // but not counted here.
+    // A record outside this plan (an edited file) is kept in the file but not counted here.
     done.retain(|r| {
         planned.contains(&TrialId {
             point: r.point,
@@ -606,12 +614,65 @@ pub fn merge_outputs(
     campaign_file: Option<&Path>,
     partial: bool,
 ) -> Result<CampaignOutcome, EvalError> {
+    let metas = merge_metas(dirs, out_dir)?;
+    let (first_dir, first) = metas[0].clone();
+    let file = campaign_file.map_or_else(|| first.campaign_file.clone(), Path::to_path_buf);
+    let campaign = Campaign::load(&file)?;
+    if campaign.hash() != first.campaign_hash {
+        return Err(EvalError::Mismatch {
+            dir: first_dir.clone(),
+            message: format!(
+                "was made by a different version of {} (hash {}, now {}): merge with the \
+                 campaign file that made it (--campaign)",
+                file.display(),
+                first.campaign_hash,
+                campaign.hash()
+            ),
+        });
+    }
+    let missing_shards = missing_shards(&metas)?;
+    let records = merge_records(dirs, &first)?;
+    let partial = coverage(&first, records.len(), missing_shards, partial, out_dir)?;
+    let lock = OutputLock::acquire(out_dir)?;
+    write_meta(
+        out_dir,
+        &Meta {
+            shard: None,
+            ..first.clone()
+        },
+    )?;
+    let trials_path = out_dir.join(TRIALS_FILE);
+    let mut text = String::new();
+    for r in &records {
+        text.push_str(&serde_json::to_string(r).unwrap_or_default());
+        text.push('\n');
+    }
+    std::fs::write(&trials_path, text).map_err(io_err(&trials_path))?;
+    let summary = write_partial_reports(out_dir, &campaign, &records, partial)?;
+    Ok(CampaignOutcome {
+        records,
+        summary,
+        ran: 0,
+        taken_over: lock.taken_over().map(str::to_string),
+    })
+}
+
+/// The metas of the outputs to merge, which must be free (no writer) and of one campaign
+/// and trial count; at least one.
+///
+/// # Errors
+/// [`EvalError::Lock`] for an output being written, [`EvalError::Mismatch`] for none or for
+/// outputs of different campaigns; read errors.
+fn merge_metas<'a>(
+    dirs: &'a [PathBuf],
+    out_dir: &Path,
+) -> Result<Vec<(&'a PathBuf, Meta)>, EvalError> {
     let mut metas = Vec::new();
     for d in dirs {
         OutputLock::check_free(d)?;
         metas.push((d, read_meta(d)?));
     }
-    let Some((first_dir, first)) = metas.first().cloned() else {
+    let Some((first_dir, first)) = metas.first() else {
         return Err(EvalError::Mismatch {
             dir: out_dir.to_path_buf(),
             message: "no output directories to merge".into(),
@@ -635,28 +696,22 @@ pub fn merge_outputs(
             });
         }
     }
-    let file = campaign_file.map_or_else(|| first.campaign_file.clone(), Path::to_path_buf);
-    let campaign = Campaign::load(&file)?;
-    if campaign.hash() != first.campaign_hash {
-        return Err(EvalError::Mismatch {
-            dir: first_dir.clone(),
-            message: format!(
-                "was made by a different version of {} (hash {}, now {}): merge with the \
-                 campaign file that made it (--campaign)",
-                file.display(),
-                first.campaign_hash,
-                campaign.hash()
-            ),
-        });
-    }
-    let missing_shards = missing_shards(&metas)?;
+    Ok(metas)
+}
+
+/// The trial records of `dirs`, deduplicated and sorted; each must lie inside `meta`'s points
+/// and trials.
+///
+/// # Errors
+/// [`EvalError::BadFile`] naming the file with a record outside the campaign; read errors.
+fn merge_records(dirs: &[PathBuf], meta: &Meta) -> Result<Vec<TrialRecord>, EvalError> {
     let mut records = Vec::new();
     for d in dirs {
         let path = d.join(TRIALS_FILE);
         let read = read_trials(&path, false)?;
         if let Some(r) = read
             .iter()
-            .find(|r| r.point >= first.points || r.index >= first.trials)
+            .find(|r| r.point >= meta.points || r.index >= meta.trials)
         {
             return Err(EvalError::BadFile {
                 path,
@@ -664,16 +719,33 @@ pub fn merge_outputs(
                 message: format!(
                     "a record of trial {} of point {}, outside the campaign's {} points of {} \
                      trials: this file was edited or comes from another campaign",
-                    r.index, r.point, first.points, first.trials
+                    r.index, r.point, meta.points, meta.trials
                 ),
             });
         }
         records.extend(read);
     }
-    let records = sorted_unique(records);
-    let expected = first.points as u64 * first.trials;
-    let missing_trials = expected - records.len() as u64;
-    if missing_trials > 0 && !partial {
+    Ok(sorted_unique(records))
+}
+
+/// What `present` trials of `meta`'s campaign lack: `None` when complete; with `partial`,
+/// what is missing.
+///
+/// # Errors
+/// [`EvalError::Mismatch`] when trials are missing and `partial` is off.
+fn coverage(
+    meta: &Meta,
+    present: usize,
+    missing_shards: Vec<String>,
+    partial: bool,
+    out_dir: &Path,
+) -> Result<Option<Partial>, EvalError> {
+    let expected = meta.points as u64 * meta.trials;
+    let missing_trials = expected - present as u64;
+    if missing_trials == 0 {
+        return Ok(None);
+    }
+    if !partial {
         let shards = if missing_shards.is_empty() {
             String::new()
         } else {
@@ -682,40 +754,17 @@ pub fn merge_outputs(
         return Err(EvalError::Mismatch {
             dir: out_dir.to_path_buf(),
             message: format!(
-                "the outputs hold {} of the campaign's {expected} trials{shards}: merge every \
-                 shard, resume the unfinished ones, or pass --partial to merge what there is \
-                 (its summary then says what is missing)",
-                records.len()
+                "the outputs hold {present} of the campaign's {expected} trials{shards}: merge \
+                 every shard, resume the unfinished ones, or pass --partial to merge what there \
+                 is (its summary then says what is missing)"
             ),
         });
     }
-    let partial = (missing_trials > 0).then_some(Partial {
+    Ok(Some(Partial {
         missing_trials,
         of_trials: expected,
         missing_shards,
-    });
-    let lock = OutputLock::acquire(out_dir)?;
-    write_meta(
-        out_dir,
-        &Meta {
-            shard: None,
-            ..first.clone()
-        },
-    )?;
-    let trials_path = out_dir.join(TRIALS_FILE);
-    let mut text = String::new();
-    for r in &records {
-        text.push_str(&serde_json::to_string(r).unwrap_or_default());
-        text.push('\n');
-    }
-    std::fs::write(&trials_path, text).map_err(io_err(&trials_path))?;
-    let summary = write_partial_reports(out_dir, &campaign, &records, partial)?;
-    Ok(CampaignOutcome {
-        records,
-        summary,
-        ran: 0,
-        taken_over: lock.taken_over().map(str::to_string),
-    })
+    }))
 }
 
 /// The shards of one sharding that none of `metas` ran (none when one of them is a whole

@@ -15,10 +15,10 @@
 
 use crate::model::vehicle::ActuatorParams;
 use crate::model::{JointLimits, LegJoints, Posture, ThrusterParams};
+use crate::sim::environment::GaussMarkov;
 use crate::sim::realism::Realism;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 use std::f64::consts::PI;
 
 /// The four thrusters' force state.
@@ -34,23 +34,19 @@ pub struct ThrusterBank {
     thrust_n: [f64; 4],
 }
 
-/// Each thruster's multiplicative noise: a first-order Gauss-Markov process of standard
-/// deviation `sigma` and correlation time `tau_s`, stepped exactly.
+/// Each thruster's multiplicative noise: a first-order Gauss-Markov process per thruster,
+/// stepped exactly.
 #[derive(Debug, Clone, PartialEq)]
 struct ThrustNoise {
-    sigma: f64,
-    tau_s: f64,
+    process: GaussMarkov,
     state: [f64; 4],
     rng: ChaCha8Rng,
 }
 
 impl ThrustNoise {
     fn step(&mut self, dt_s: f64) {
-        let a = (-dt_s / self.tau_s).exp();
-        let drive = self.sigma * (1.0 - a * a).sqrt();
         for n in &mut self.state {
-            let z: f64 = StandardNormal.sample(&mut self.rng);
-            *n = a * *n + drive * z;
+            *n = self.process.step(*n, dt_s, &mut self.rng);
         }
     }
 }
@@ -73,8 +69,7 @@ impl ThrusterBank {
     pub fn with_realism(mut self, realism: &Realism, seed: u64) -> Self {
         self.reverse_efficiency = realism.thruster_reverse_efficiency;
         self.noise = (realism.thrust_noise_fraction > 0.0).then(|| ThrustNoise {
-            sigma: realism.thrust_noise_fraction,
-            tau_s: realism.thrust_noise_tau_s,
+            process: GaussMarkov::new(realism.thrust_noise_fraction, realism.thrust_noise_tau_s),
             state: [0.0; 4],
             rng: ChaCha8Rng::seed_from_u64(seed),
         });

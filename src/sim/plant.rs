@@ -652,17 +652,18 @@ impl SimPlant {
                 &self.hydro,
             );
         }
-        let mut tau_waves = self.wave_wrench;
+        // The waves' and the unmodelled disturbance's wrench, held over the step.
+        let mut tau_held = self.wave_wrench;
         if let Some(d) = &mut self.disturbance {
             d.advance(dt);
-            tau_waves += d.wrench_body(self.state.pose.yaw_rad);
+            tau_held += d.wrench_body(self.state.pose.yaw_rad);
         }
         let current = self.environment.current_inertial();
         let env = &self.environment;
         let hydro = &self.hydro;
         self.state = self.dynamics.rk4_step(&self.state, t, dt, |_, s| {
             (
-                tau_thrusters + tau_waves + env.wind_wrench_body(s, hydro),
+                tau_thrusters + tau_held + env.wind_wrench_body(s, hydro),
                 current,
             )
         });
