@@ -120,6 +120,23 @@ pub fn worker_count(option: &str, requested: usize, items: usize) -> Result<usiz
     Ok(wanted.min(items).max(1))
 }
 
+/// The most names [`name_list`] writes out.
+pub const LISTED_NAMES: usize = 12;
+
+/// `one of ["a", "b"]` for a message, with at most [`LISTED_NAMES`] names written out and the
+/// count of the rest, so a file of 100,000 steps gives a short message.
+pub fn name_list(names: &[&str]) -> String {
+    if names.len() <= LISTED_NAMES {
+        return format!("one of {names:?}");
+    }
+    let shown = format!("{:?}", &names[..LISTED_NAMES]);
+    format!(
+        "one of {} ... and {} more]",
+        shown.trim_end_matches(']'),
+        names.len() - LISTED_NAMES
+    )
+}
+
 /// A number as messages show it: as written for everyday magnitudes, in exponent form beyond
 /// them (`-1e300`, not three hundred digits).
 pub fn number(x: f64) -> String {
@@ -249,9 +266,21 @@ pub fn load_yaml<T: DeserializeOwned + Validate>(path: &Path) -> Result<T, Confi
 /// [`ConfigError::Io`] when it cannot be read; [`ConfigError::Parse`] with the line and
 /// column of the first byte that is not UTF-8.
 pub fn read_text(path: &Path) -> Result<String, ConfigError> {
-    let bytes = std::fs::read(path).map_err(|source| ConfigError::Io {
-        file: path.to_path_buf(),
-        source,
+    let bytes = read_capped(path, MAX_CONFIG_FILE_BYTES).map_err(|e| match e {
+        CappedReadError::Io(source) => ConfigError::Io {
+            file: path.to_path_buf(),
+            source,
+        },
+        CappedReadError::TooLarge { limit } => ConfigError::Parse {
+            file: path.to_path_buf(),
+            line: None,
+            column: None,
+            message: format!(
+                "the file is larger than the {} a configuration file may be (a mission of \
+                 100,000 steps is 11 MB); split the work into several files",
+                byte_size(limit)
+            ),
+        },
     })?;
     String::from_utf8(bytes).map_err(|e| {
         let bytes = e.as_bytes();
@@ -279,6 +308,112 @@ pub fn read_text(path: &Path) -> Result<String, ConfigError> {
     })
 }
 
+/// The largest configuration file (mission, campaign, vehicle, camera, sidecar) read: 16 MiB.
+pub const MAX_CONFIG_FILE_BYTES: u64 = 16 << 20;
+
+/// The deepest nesting of flow collections (`[..]`, `{..}`) a YAML input may have. QuadBoat's
+/// inputs nest two or three deep; the YAML parser's time grows with the square of the depth.
+pub const MAX_FLOW_NESTING: usize = 64;
+
+/// Why [`read_capped`] read nothing.
+#[derive(Debug)]
+pub enum CappedReadError {
+    /// The file could not be opened or read.
+    Io(std::io::Error),
+    /// The file is longer than the limit, in bytes.
+    TooLarge {
+        /// The limit that was passed.
+        limit: u64,
+    },
+}
+
+/// Reads a whole file of at most `limit` bytes, refusing a longer one before reading it (and
+/// a file that grows past the limit while read).
+///
+/// # Errors
+/// [`CappedReadError`].
+pub fn read_capped(path: &Path, limit: u64) -> Result<Vec<u8>, CappedReadError> {
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(CappedReadError::Io)?;
+    let len = file.metadata().map_err(CappedReadError::Io)?.len();
+    if len > limit {
+        return Err(CappedReadError::TooLarge { limit });
+    }
+    let mut bytes = Vec::with_capacity(usize::try_from(len).unwrap_or(0));
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(CappedReadError::Io)?;
+    if bytes.len() as u64 > limit {
+        return Err(CappedReadError::TooLarge { limit });
+    }
+    Ok(bytes)
+}
+
+/// A byte count as messages show it: `16 MiB`, `4 GiB`, `512 bytes`.
+pub fn byte_size(bytes: u64) -> String {
+    const UNITS: [(u64, &str); 3] = [(1 << 30, "GiB"), (1 << 20, "MiB"), (1 << 10, "KiB")];
+    UNITS
+        .iter()
+        .find(|(unit, _)| bytes >= *unit && bytes.is_multiple_of(*unit))
+        .map_or_else(
+            || format!("{bytes} bytes"),
+            |(unit, name)| format!("{} {name}", bytes / unit),
+        )
+}
+
+/// The 1-based line and column where flow collections first nest deeper than
+/// [`MAX_FLOW_NESTING`], with the message; `None` for text within the bound. The scan is
+/// linear and skips comments and quoted scalars; brackets in block scalars count, which can
+/// only refuse a file that has 64 of them open at once.
+pub fn flow_nesting_error(text: &str) -> Option<(usize, usize, String)> {
+    #[derive(PartialEq)]
+    enum Quote {
+        None,
+        Single,
+        Double,
+    }
+    let mut quote = Quote::None;
+    let mut depth = 0usize;
+    for (index, line) in text.lines().enumerate() {
+        let mut previous: Option<char> = None;
+        let mut escaped = false;
+        for (column, c) in line.chars().enumerate() {
+            let at_scalar_start =
+                previous.is_none_or(|p| p.is_whitespace() || "[{,:-?".contains(p));
+            match quote {
+                Quote::Double if escaped => escaped = false,
+                Quote::Double if c == '\\' => escaped = true,
+                Quote::Double if c == '"' => quote = Quote::None,
+                Quote::Single if c == '\'' => quote = Quote::None,
+                Quote::Double | Quote::Single => {}
+                Quote::None => match c {
+                    '#' if previous.is_none_or(char::is_whitespace) => break,
+                    '"' if at_scalar_start => quote = Quote::Double,
+                    '\'' if at_scalar_start => quote = Quote::Single,
+                    '[' | '{' => {
+                        depth += 1;
+                        if depth > MAX_FLOW_NESTING {
+                            return Some((
+                                index + 1,
+                                column + 1,
+                                format!(
+                                    "flow collections (`[..]`, `{{..}}`) nest more than \
+                                     {MAX_FLOW_NESTING} deep here; no QuadBoat input nests more \
+                                     than a few levels: flatten it"
+                                ),
+                            ));
+                        }
+                    }
+                    ']' | '}' => depth = depth.saturating_sub(1),
+                    _ => {}
+                },
+            }
+            previous = Some(c);
+        }
+    }
+    None
+}
+
 /// Parses and validates YAML text; `origin` names the source in errors.
 ///
 /// # Errors
@@ -287,6 +422,14 @@ pub fn parse_yaml<T: DeserializeOwned + Validate>(
     text: &str,
     origin: &Path,
 ) -> Result<T, ConfigError> {
+    if let Some((line, column, message)) = flow_nesting_error(text) {
+        return Err(ConfigError::Parse {
+            file: origin.to_path_buf(),
+            line: Some(line),
+            column: Some(column),
+            message,
+        });
+    }
     let value: T = serde_yaml::from_str(text).map_err(|e| {
         let loc = e.location();
         ConfigError::Parse {
@@ -475,6 +618,98 @@ pub fn locate_field(text: &str, path: &str) -> Option<(usize, usize)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A file one byte over the cap is refused from its size, before a byte is read (the
+    /// file is sparse: 16 MiB of nothing on disk), and one at the cap is read.
+    #[test]
+    fn a_configuration_file_over_the_cap_is_refused_unread() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.yaml");
+        let file = std::fs::File::create(&path).unwrap();
+        file.set_len(MAX_CONFIG_FILE_BYTES + 1).unwrap();
+        let err = read_text(&path).unwrap_err().to_string();
+        assert!(
+            err.contains("m.yaml:(whole file)") && err.contains("larger than the 16 MiB"),
+            "{err}"
+        );
+        file.set_len(MAX_CONFIG_FILE_BYTES).unwrap();
+        assert_eq!(
+            read_text(&path).unwrap().len() as u64,
+            MAX_CONFIG_FILE_BYTES
+        );
+        assert!(matches!(
+            read_capped(&path, 10),
+            Err(CappedReadError::TooLarge { limit: 10 })
+        ));
+    }
+
+    #[test]
+    fn byte_sizes_read_in_their_largest_whole_unit() {
+        assert_eq!(byte_size(16 << 20), "16 MiB");
+        assert_eq!(byte_size(4 << 30), "4 GiB");
+        assert_eq!(byte_size(3 << 10), "3 KiB");
+        assert_eq!(byte_size(1000), "1000 bytes");
+    }
+
+    /// Flow nesting one past the bound is found at the bracket that crosses it; brackets in
+    /// quoted scalars and comments do not count; closing brackets bring the depth back.
+    #[test]
+    fn deep_flow_nesting_is_located_and_quotes_and_comments_are_not_counted() {
+        let deep = |n: usize| format!("a: 1\nb: {}{}\n", "[".repeat(n), "]".repeat(n));
+        assert_eq!(flow_nesting_error(&deep(MAX_FLOW_NESTING)), None);
+        let (line, column, message) = flow_nesting_error(&deep(MAX_FLOW_NESTING + 1)).unwrap();
+        assert_eq!((line, column), (2, 4 + MAX_FLOW_NESTING));
+        assert!(message.contains("more than 64 deep"), "{message}");
+        let quoted = format!("a: \"{}\"\nb: '{}'\n", "[".repeat(100), "{".repeat(100));
+        assert_eq!(flow_nesting_error(&quoted), None);
+        let commented = format!("a: 1 # {}\n", "[".repeat(100));
+        assert_eq!(flow_nesting_error(&commented), None);
+        // An escaped quote does not end a double-quoted scalar.
+        let escaped = format!("a: \"x\\\" {}\"\n", "[".repeat(100));
+        assert_eq!(flow_nesting_error(&escaped), None);
+        let siblings = "a: [[1], [2]]\n".repeat(100);
+        assert_eq!(flow_nesting_error(&siblings), None);
+        // A mapping nested in flow style counts as sequences do.
+        let maps = format!("a: {}1{}\n", "{b: ".repeat(65), "}".repeat(65));
+        assert_eq!(
+            flow_nesting_error(&maps).map(|(l, c, _)| (l, c)),
+            Some((1, 4 + 4 * 64))
+        );
+    }
+
+    /// Deep nesting is refused by the reader every input goes through, at its place.
+    #[test]
+    fn parse_yaml_refuses_deep_nesting_before_parsing() {
+        let text = format!("x: {}{}\n", "[".repeat(100_000), "]".repeat(100_000));
+        let err = parse_yaml::<NoChecks>(&text, Path::new("m.yaml")).unwrap_err();
+        assert!(
+            err.to_string().starts_with("m.yaml:1:68: flow collections"),
+            "{err}"
+        );
+    }
+
+    #[derive(Debug, serde::Deserialize)]
+    struct NoChecks {
+        #[allow(dead_code)]
+        x: serde_yaml::Value,
+    }
+
+    impl Validate for NoChecks {
+        fn validate(&self) -> Result<(), RangeError> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn long_name_lists_are_cut_with_a_count() {
+        let few = ["a", "b"];
+        assert_eq!(name_list(&few), r#"one of ["a", "b"]"#);
+        let names: Vec<String> = (0..100_000).map(|i| format!("s{i}")).collect();
+        let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+        let list = name_list(&refs);
+        assert!(list.starts_with(r#"one of ["s0", "s1""#), "{list}");
+        assert!(list.ends_with(r#""s11" ... and 99988 more]"#), "{list}");
+    }
 
     /// A byte that is not UTF-8 is reported at its line and column (in characters, after a
     /// two-byte character earlier on its line), with the byte and the fix.

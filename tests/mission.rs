@@ -562,3 +562,28 @@ fn teleop_tops_out_at_the_papers_speeds_in_the_high_speed_mode() {
         assert!((r[2] - yaw).abs() < 0.05 * yaw, "{posture}: r {r:?}");
     }
 }
+
+/// A mission of 100,000 steps is checked whole (name checks by lookup, not by scanning the
+/// earlier steps), and a bad reference in its last step is located with a short message:
+/// the list of valid names is cut to its first few and a count.
+#[test]
+fn a_mission_of_a_hundred_thousand_steps_loads_and_its_errors_stay_short() {
+    let steps = 100_000;
+    let mut text = String::from("name: long\nstart: {position_m: [3.0, 3.0]}\nsteps:\n");
+    for i in 0..steps {
+        text.push_str(&format!("  - name: s{i}\n    wait: {{duration_s: 1}}\n"));
+    }
+    let good = MissionSpec::parse(&text, Path::new("long.yaml")).unwrap();
+    assert_eq!(good.steps.len(), steps);
+    text.push_str("  - name: last\n    wait: {duration_s: 1}\n    on_failure: {goto: nowhere}\n");
+    let err = MissionSpec::parse(&text, Path::new("long.yaml"))
+        .unwrap_err()
+        .to_string();
+    let line = 4 + 2 * steps + 2;
+    assert!(
+        err.starts_with(&format!("long.yaml:{line}:")) && err.contains("and 99989 more]"),
+        "{}",
+        &err[..err.len().min(400)]
+    );
+    assert!(err.len() < 400, "{} characters", err.len());
+}

@@ -769,6 +769,22 @@ fn bad_bags_are_reported() {
         "{msg}"
     );
 
+    // A bag over the size cap (sparse: nothing on disk) is refused from its size, unread.
+    let huge = tmp.path().join("huge.mcap");
+    std::fs::write(tmp.path().join("huge.yaml"), &sidecar).unwrap();
+    std::fs::File::create(&huge)
+        .unwrap()
+        .set_len(quadboat::dataset::mcap::MAX_BAG_FILE_BYTES + 1)
+        .unwrap();
+    let Err(e) = open(&huge, &OpenOptions::default()) else {
+        panic!("a bag over the cap opened")
+    };
+    let msg = e.to_string();
+    assert!(
+        msg.contains("huge.mcap") && msg.contains("larger than the 4 GiB a bag may be"),
+        "{msg}"
+    );
+
     // No image topic at all: an error listing what there is.
     let bag = tmp.path().join("imu.mcap");
     std::fs::write(tmp.path().join("imu.yaml"), &sidecar).unwrap();

@@ -348,14 +348,26 @@ impl GroundTruth {
     }
 }
 
+/// The largest CSV (image index, ground truth) of a dataset folder read: 256 MiB, some
+/// five million lines.
+pub const MAX_CSV_FILE_BYTES: u64 = 256 << 20;
+
 fn read_optional(path: &Path) -> Result<Option<String>, DatasetError> {
-    match std::fs::read_to_string(path) {
-        Ok(t) => Ok(Some(t)),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(DatasetError::Io {
-            file: path.to_path_buf(),
-            message: format!("cannot read: {e}"),
-        }),
+    use crate::config::{byte_size, read_capped, CappedReadError};
+    let io = |message: String| DatasetError::Io {
+        file: path.to_path_buf(),
+        message,
+    };
+    match read_capped(path, MAX_CSV_FILE_BYTES) {
+        Ok(bytes) => String::from_utf8(bytes)
+            .map(Some)
+            .map_err(|e| io(format!("not UTF-8 text: {}", e.utf8_error()))),
+        Err(CappedReadError::Io(e)) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(CappedReadError::TooLarge { limit }) => Err(io(format!(
+            "larger than the {} a dataset CSV may be; split the recording into several datasets",
+            byte_size(limit)
+        ))),
+        Err(CappedReadError::Io(e)) => Err(io(format!("cannot read: {e}"))),
     }
 }
 

@@ -1,7 +1,7 @@
 //! ROS 2 bags in MCAP: the frames of one `sensor_msgs/msg/Image` or
 //! `sensor_msgs/msg/CompressedImage` topic, with the camera from a `CameraInfo` topic.
 //!
-//! The bag is read into memory whole and scanned once to list its channels and find the first
+//! The bag (at most [`MAX_BAG_FILE_BYTES`]) is read into memory whole and scanned once to list its channels and find the first
 //! `CameraInfo`; the frames are then streamed from a reader thread (a bounded channel keeps
 //! few messages in flight). A frame's time is its header stamp, or the message's log time when
 //! the stamp is zero. The tags and the camera mount come from the sidecar `NAME.yaml`
@@ -14,6 +14,7 @@ use super::{
     Dataset, DatasetError, FrameItem, OpenOptions, Payload, RawFrame, SidecarYaml, Skip,
     SkipReason, TimeOrder,
 };
+use crate::config::{byte_size, read_capped, CappedReadError};
 use crate::perception::camera::{CameraModel, Distortion};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -44,6 +45,9 @@ fn list(topics: &BTreeMap<String, TopicInfo>) -> String {
         .join(", ")
 }
 
+/// The largest bag read: 4 GiB (the bag is held in memory while its frames stream).
+pub const MAX_BAG_FILE_BYTES: u64 = 4 << 30;
+
 /// The first bytes of every MCAP file (the MCAP specification's magic, version 0).
 const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
@@ -59,9 +63,16 @@ fn is_image(schema: &str) -> bool {
 /// no camera intrinsics.
 pub fn open(path: &Path, options: &OpenOptions) -> Result<Dataset, DatasetError> {
     let side = SidecarYaml::load_for(path)?;
-    let bytes = std::fs::read(path).map_err(|e| DatasetError::Io {
+    let bytes = read_capped(path, MAX_BAG_FILE_BYTES).map_err(|e| DatasetError::Io {
         file: path.to_path_buf(),
-        message: format!("cannot read: {e}"),
+        message: match e {
+            CappedReadError::Io(e) => format!("cannot read: {e}"),
+            CappedReadError::TooLarge { limit } => format!(
+                "larger than the {} a bag may be (it is read into memory whole); split it \
+                 with `ros2 bag convert` or replay its image topic from a shorter bag",
+                byte_size(limit)
+            ),
+        },
     })?;
     let bad_bag = |e: &dyn std::fmt::Display| DatasetError::Io {
         file: path.to_path_buf(),

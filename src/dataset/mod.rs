@@ -597,10 +597,33 @@ impl RawFrame {
 
 /// Reads a YAML file into `T`, with the file, line and column in errors.
 pub(crate) fn read_yaml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, DatasetError> {
-    let text = std::fs::read_to_string(path).map_err(|e| DatasetError::Io {
-        file: path.to_path_buf(),
-        message: format!("cannot read: {e}"),
+    let text = crate::config::read_text(path).map_err(|e| match e {
+        crate::config::ConfigError::Parse {
+            line,
+            column,
+            message,
+            ..
+        } => DatasetError::Yaml {
+            file: path.to_path_buf(),
+            location: line.zip(column),
+            message,
+        },
+        crate::config::ConfigError::Io { source, .. } => DatasetError::Io {
+            file: path.to_path_buf(),
+            message: format!("cannot read: {source}"),
+        },
+        other => DatasetError::Io {
+            file: path.to_path_buf(),
+            message: other.to_string(),
+        },
     })?;
+    if let Some((line, column, message)) = crate::config::flow_nesting_error(&text) {
+        return Err(DatasetError::Yaml {
+            file: path.to_path_buf(),
+            location: Some((line, column)),
+            message,
+        });
+    }
     let value: T = serde_yaml::from_str(&text).map_err(|e| DatasetError::Yaml {
         file: path.to_path_buf(),
         location: e.location().map(|l| (l.line(), l.column())),

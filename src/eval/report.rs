@@ -93,9 +93,10 @@ impl TrialStats {
             }
         }
         let mut order: Vec<String> = Vec::new();
+        let mut listed: std::collections::HashSet<&str> = std::collections::HashSet::new();
         for r in &records {
             for s in &r.steps {
-                if !order.contains(&s.name) {
+                if listed.insert(&s.name) {
                     order.push(s.name.clone());
                 }
             }

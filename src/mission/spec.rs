@@ -14,7 +14,7 @@
 //! names, each reported with the file, line and column.
 
 use crate::arena::{TagParams, Zone};
-use crate::config::{check_positive, check_range, ConfigError, RangeError, Validate};
+use crate::config::{check_positive, check_range, name_list, ConfigError, RangeError, Validate};
 use crate::control::mpc::MpcSettings;
 use crate::control::reference::{Circle, FigureEight, HeadingMode, Polyline, Trajectory};
 use crate::mission::failsafe::FailsafeSpec;
@@ -23,6 +23,7 @@ use crate::perception::pipeline::{CameraSpec, PerceptionSpec};
 use crate::plant::faults::FaultSpec;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
@@ -1095,12 +1096,17 @@ impl Validate for MissionSpec {
             return Err(RangeError::new("steps", "[]", "at least one step"));
         }
         let names: Vec<&str> = self.steps.iter().map(|s| s.name.as_str()).collect();
+        // Each name's first step: the checks below stay linear in the number of steps.
+        let mut first: HashMap<&str, usize> = HashMap::with_capacity(names.len());
+        for (i, name) in names.iter().enumerate() {
+            first.entry(name).or_insert(i);
+        }
         for (i, step) in self.steps.iter().enumerate() {
             let at = |e: RangeError| e.within(&format!("steps[{i}]"));
             if step.name.trim().is_empty() {
                 return Err(at(RangeError::new("name", "\"\"", "a non-empty step name")));
             }
-            if names[..i].contains(&step.name.as_str()) {
+            if first[step.name.as_str()] < i {
                 return Err(at(RangeError::new(
                     "name",
                     &step.name,
@@ -1121,21 +1127,21 @@ impl Validate for MissionSpec {
                         )));
                     }
                     if let Some(f) = from {
-                        if !names[..=i].contains(&f.as_str()) {
+                        if first.get(f.as_str()).is_none_or(|&k| k > i) {
                             return Err(at(RangeError::new(
                                 "on_failure.retry.from",
                                 f,
-                                format!("this or an earlier step: one of {:?}", &names[..=i]),
+                                format!("this or an earlier step: {}", name_list(&names[..=i])),
                             )));
                         }
                     }
                 }
                 OnFailure::Goto(g) => {
-                    if !names.contains(&g.as_str()) {
+                    if !first.contains_key(g.as_str()) {
                         return Err(at(RangeError::new(
                             "on_failure.goto",
                             g,
-                            format!("a step name: one of {names:?}"),
+                            format!("a step name: {}", name_list(&names)),
                         )));
                     }
                 }
@@ -1153,16 +1159,15 @@ impl MissionSpec {
             check_positive("world.shore.size_m[0]", z.size_m[0])?;
             check_positive("world.shore.size_m[1]", z.size_m[1])?;
         }
-        let mut seen: Vec<&str> = Vec::new();
+        let mut seen: HashSet<&str> = HashSet::new();
         for (i, t) in w.targets.iter().enumerate() {
-            if seen.contains(&t.name.as_str()) {
+            if !seen.insert(&t.name) {
                 return Err(RangeError::new(
                     format!("world.targets[{i}].name"),
                     &t.name,
                     "a name no other target has",
                 ));
             }
-            seen.push(&t.name);
             check_position(&format!("world.targets[{i}].position_m"), &t.position_m)?;
             for (k, tag) in t.tags.iter().enumerate() {
                 check_range(

@@ -364,10 +364,7 @@ impl CameraModel {
     /// [`CameraError::Unsupported`] for a distortion model other than OpenCV's five
     /// coefficients.
     pub fn load(path: &Path) -> Result<Self, CameraError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-            file: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::config::read_text(path)?;
         Self::parse(&text, path)
     }
 
