@@ -207,6 +207,7 @@ impl EvalArgs {
                 super::run::timestamp()
             ))
         });
+        super::output::check_output_dir("--out", &out_dir)?;
         let options = RunOptions {
             trials: self.trials,
             jobs: self.jobs,
@@ -250,6 +251,7 @@ impl MergeArgs {
                 .to_string();
             PathBuf::from(format!("{first}-merged"))
         });
+        super::output::check_output_dir("--out", &out_dir)?;
         let outcome = merge_outputs(&self.dirs, &out_dir, self.campaign.as_deref(), self.partial)
             .context("merging campaign outputs")?;
         note_taken_over(outcome.taken_over.as_deref(), &out_dir);

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 pub mod check;
 pub mod detect;
 pub mod eval;
+pub mod output;
 pub mod record;
 pub mod replay;
 pub mod run;

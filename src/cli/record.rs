@@ -47,6 +47,7 @@ impl RecordArgs {
             anyhow::bail!("--quality {}: expected 1 to 100", self.quality);
         }
         let mut file = SimMission::load(&self.mission).context("loading the mission")?;
+        super::output::check_output_dir("--out", &self.out)?;
         let perception = &mut file.mission.perception;
         perception.mode = PerceptionMode::Rendered;
         // Every camera frame drawn whole: no tracking window, no skipped search frames.

@@ -207,6 +207,7 @@ impl ReplayArgs {
         });
         // Checked before anything is read or written.
         quadboat::config::worker_count("--threads", self.threads, usize::MAX)?;
+        super::output::check_output_dir("--out", &out_dir)?;
         let mission = match &self.mission {
             Some(p) => Some(SimMission::load(p).context("--mission")?.mission),
             None => None,

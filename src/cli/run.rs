@@ -68,6 +68,7 @@ impl RunArgs {
         let out_dir = self.out.clone().unwrap_or_else(|| {
             PathBuf::from("runs").join(format!("{}-{}", spec.name, timestamp()))
         });
+        super::output::check_output_dir("--out", &out_dir)?;
         let dir = mission_dir(&self.mission);
         let (plant, start) = build(&file, &dir, self.seed.unwrap_or(spec.seed))
             .with_context(|| format!("starting {}", self.mission.display()))?;
