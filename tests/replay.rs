@@ -996,3 +996,122 @@ fn mission_settle_decision_open_loop_matches_a_brute_force_scan() {
     assert_eq!(d["pickup_step"], "grab");
     assert_eq!(d["pickup_attempt_after_s"].as_f64(), Some(got));
 }
+
+/// Writes a 12-frame MJPEG AVI at 7.5 Hz, frame i of grey level 20 i, with its sidecar;
+/// returns the file and the byte offsets of the frames' data chunks.
+fn grey_ramp_video(dir: &Path) -> (std::path::PathBuf, Vec<usize>) {
+    use opencv::core::{Mat, Size, CV_8UC1};
+    use opencv::prelude::*;
+    use opencv::videoio::VideoWriter;
+    let video = dir.join("ramp.avi");
+    let fourcc = VideoWriter::fourcc('M', 'J', 'P', 'G').unwrap();
+    let mut writer = VideoWriter::new(
+        video.to_str().unwrap(),
+        fourcc,
+        7.5,
+        Size::new(64, 48),
+        false,
+    )
+    .unwrap();
+    for i in 0..12 {
+        let mat =
+            Mat::new_rows_cols_with_default(48, 64, CV_8UC1, (i as f64 * 20.0).into()).unwrap();
+        writer.write(&mat).unwrap();
+    }
+    writer.release().unwrap();
+    let f = open_dir(&shipped("indoor-approach"));
+    let mut sensor = SensorYaml::new(&f.camera, &f.mount, 7.5, "video");
+    sensor.resolution = [64, 48];
+    let sidecar = serde_json::json!({
+        "tag_family": "tag36h11",
+        "tags": [{"id": 0, "size_m": 0.12}],
+        "sensor": sensor,
+        "start_time_ns": 1_000_000_000u64,
+    });
+    std::fs::write(
+        dir.join("ramp.yaml"),
+        serde_yaml::to_string(&sidecar).unwrap(),
+    )
+    .unwrap();
+    // The frames' `00dc` chunks, in file order; the index at the end repeats the tag.
+    let bytes = std::fs::read(&video).unwrap();
+    let movi = bytes.windows(4).position(|w| w == b"movi").unwrap();
+    let chunks: Vec<usize> = (movi..bytes.len() - 4)
+        .filter(|&i| &bytes[i..i + 4] == b"00dc")
+        .take(12)
+        .collect();
+    (video, chunks)
+}
+
+/// Frames and skips of a video, as (index, time stamp, grey level or skip reason).
+fn video_items(video: &Path) -> Vec<(usize, Option<u64>, String)> {
+    open_dir(video)
+        .frames
+        .map(|item| match item {
+            FrameItem::Frame(raw) => {
+                let f = raw.decode().unwrap();
+                // MJPEG is lossy: the level to the nearest ten.
+                let level = (f64::from(f.image.as_raw()[0]) / 10.0).round() * 10.0;
+                (f.index, Some(f.timestamp_ns), format!("{level}"))
+            }
+            FrameItem::Skip(s) => (s.index.unwrap(), s.timestamp_ns, s.reason.name().into()),
+        })
+        .collect()
+}
+
+/// Frame i's time: 1 s plus its presentation time, i / 7.5 s.
+fn ramp_stamp(i: usize) -> u64 {
+    1_000_000_000 + (i as f64 * 1e9 / 7.5).round() as u64
+}
+
+/// A frame whose data is garbage is passed over by the decoder; the next frame's
+/// presentation time shows the gap, so the lost frame is a skip at its place and time, and
+/// every later frame keeps its own time (it was stamped one period early before).
+#[test]
+fn a_corrupt_video_frame_is_counted_and_later_frames_keep_their_times() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (video, chunks) = grey_ramp_video(tmp.path());
+    let mut bytes = std::fs::read(&video).unwrap();
+    for b in &mut bytes[chunks[4] + 8..chunks[5]] {
+        *b = 0x55;
+    }
+    std::fs::write(&video, &bytes).unwrap();
+    let items = video_items(&video);
+    let want: Vec<(usize, Option<u64>, String)> = (0..12)
+        .map(|i| {
+            let what = if i == 4 {
+                "corrupt_image".to_string()
+            } else {
+                format!("{}", i * 20)
+            };
+            (i, Some(ramp_stamp(i)), what)
+        })
+        .collect();
+    assert_eq!(items, want);
+}
+
+/// A video cut short (its last frames' data gone) accounts for the frames its container
+/// lists but that never decode.
+#[test]
+fn a_video_cut_short_accounts_for_the_frames_its_container_lists() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (video, chunks) = grey_ramp_video(tmp.path());
+    let mut bytes = std::fs::read(&video).unwrap();
+    for b in &mut bytes[chunks[9] + 8..chunks[11] + 200] {
+        *b = 0x55;
+    }
+    std::fs::write(&video, &bytes).unwrap();
+    let items = video_items(&video);
+    let read: Vec<usize> = items
+        .iter()
+        .filter(|(_, _, what)| what != "corrupt_image")
+        .map(|(i, _, _)| *i)
+        .collect();
+    assert_eq!(read, (0..9).collect::<Vec<_>>(), "{items:?}");
+    let skipped: Vec<usize> = items
+        .iter()
+        .filter(|(_, _, what)| what == "corrupt_image")
+        .map(|(i, _, _)| *i)
+        .collect();
+    assert_eq!(skipped, vec![9, 10, 11], "{items:?}");
+}

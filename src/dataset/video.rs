@@ -2,10 +2,14 @@
 //! ([`super::SidecarYaml`]) giving the tags, the camera (`sensor`: intrinsics, `T_BS`, rate)
 //! and the time of the first frame (`start_time_ns`).
 //!
-//! Frame `i` is stamped `start_time_ns + round(i * 1e9 / rate_hz)` with the sidecar's rate
-//! (a container's own rate is often rounded, and the recording's rate is what the camera
-//! ran at). Colour frames become grey with the Rec. 709 weights, as PNG and JPEG frames do. A
-//! frame that fails to decode mid-file ends the stream with one [`Skip`].
+//! A frame is stamped `start_time_ns` plus its presentation time in the container (so
+//! `start_time_ns` is the time of presentation time zero, the first frame's in almost every
+//! file); a frame without one is stamped a period after the previous frame. Every frame the
+//! container holds is accounted for: a frame OpenCV cannot decode is passed over by the
+//! decoder, and the next frame's presentation time shows the gap, which becomes one
+//! [`Skip`] per frame missing; a video that stops decoding before the frame count its
+//! container lists gives a skip for each frame not read. Colour frames become grey with the
+//! Rec. 709 weights, as PNG and JPEG frames do.
 
 use super::{
     Dataset, DatasetError, FrameItem, Payload, RawFrame, SidecarYaml, Skip, SkipReason, TimeOrder,
@@ -13,6 +17,7 @@ use super::{
 use image::GrayImage;
 use opencv::core::{Mat, MatTraitConst, MatTraitConstManual};
 use opencv::videoio::{VideoCapture, VideoCaptureTrait, VideoCaptureTraitConst, CAP_ANY};
+use std::collections::VecDeque;
 use std::path::Path;
 
 /// Opens a video.
@@ -44,11 +49,20 @@ pub fn open(path: &Path) -> Result<Dataset, DatasetError> {
         .ok()
         .filter(|c| c.is_finite() && *c >= 1.0)
         .map(|c| c as usize);
+    // The container's rate sets the period presentation times are counted in; the
+    // sidecar's rate stands in when the container gives none.
+    let container_fps = capture
+        .get(opencv::videoio::CAP_PROP_FPS)
+        .ok()
+        .filter(|f| f.is_finite() && *f > 0.0 && *f < 1e4);
     let frames = VideoFrames {
         capture,
-        index: 0,
+        count,
+        next_index: 0,
+        last_pts_s: None,
         start_ns: side.start_time_ns,
-        period_ns: 1e9 / sensor.rate_hz,
+        period_s: 1.0 / container_fps.unwrap_or(sensor.rate_hz),
+        pending: VecDeque::new(),
         done: false,
     };
     Ok(Dataset {
@@ -63,24 +77,111 @@ pub fn open(path: &Path) -> Result<Dataset, DatasetError> {
     })
 }
 
+/// The time stamp of presentation time `pts_s` after `start_ns`.
+fn stamp(start_ns: u64, pts_s: f64) -> u64 {
+    start_ns.saturating_add((pts_s * 1e9).round().clamp(0.0, u64::MAX as f64) as u64)
+}
+
+/// How many reads in a row may fail before the video is taken to have ended early.
+const MAX_FAILED_READS: usize = 64;
+
+/// The most frames of one gap listed as a skip each; a longer gap is one skip naming its
+/// range (a container that lists a billion frames cannot make a billion skips).
+const MAX_LISTED_GAP: usize = 1000;
+
 struct VideoFrames {
     capture: VideoCapture,
-    index: usize,
+    /// The container's frame count, when it gives one.
+    count: Option<usize>,
+    /// The next frame's index in the container.
+    next_index: usize,
+    /// The last frame's presentation time, s.
+    last_pts_s: Option<f64>,
     start_ns: u64,
-    period_ns: f64,
+    /// The frame period: the container's, else the sidecar's rate, s.
+    period_s: f64,
+    /// Skips waiting to be returned before the next frame.
+    pending: VecDeque<FrameItem>,
     done: bool,
 }
 
 impl VideoFrames {
-    fn skip(&mut self, detail: String) -> FrameItem {
-        self.done = true;
-        FrameItem::Skip(Skip {
-            index: Some(self.index),
-            timestamp_ns: None,
-            place: format!("video frame {}", self.index),
-            reason: SkipReason::CorruptImage,
-            detail,
-        })
+    /// The time stamp of presentation time `pts_s`.
+    fn stamp(&self, pts_s: f64) -> u64 {
+        stamp(self.start_ns, pts_s)
+    }
+
+    /// Queues a skip for each frame from `self.next_index` up to (not including) `end`.
+    fn queue_missing(&mut self, end: usize, detail: &str) {
+        let first = self.next_index;
+        if end <= first {
+            return;
+        }
+        let (last_pts_s, start_ns, period_s) = (self.last_pts_s, self.start_ns, self.period_s);
+        let at = |index: usize| {
+            last_pts_s.map(|p| stamp(start_ns, p + (index + 1 - first) as f64 * period_s))
+        };
+        if end - first > MAX_LISTED_GAP {
+            self.pending.push_back(FrameItem::Skip(Skip {
+                index: Some(first),
+                timestamp_ns: at(first),
+                place: format!("video frames {first} to {}", end - 1),
+                reason: SkipReason::CorruptImage,
+                detail: format!("{} frames: {detail}", end - first),
+            }));
+        } else {
+            for index in first..end {
+                self.pending.push_back(FrameItem::Skip(Skip {
+                    index: Some(index),
+                    timestamp_ns: at(index),
+                    place: format!("video frame {index}"),
+                    reason: SkipReason::CorruptImage,
+                    detail: detail.to_string(),
+                }));
+            }
+        }
+        self.next_index = end;
+    }
+
+    /// The next decoded frame and its presentation time, or `None` at the end: a read that
+    /// fails before the container's frame count is retried (OpenCV moves past a frame it
+    /// cannot decode), up to [`MAX_FAILED_READS`] in a row.
+    fn read_next(&mut self) -> Option<(Mat, Option<f64>)> {
+        let mut failed = 0;
+        loop {
+            let mut mat = Mat::default();
+            let read = self.capture.read(&mut mat);
+            if matches!(read, Ok(true)) && !mat.empty() {
+                let pts_s = self
+                    .capture
+                    .get(opencv::videoio::CAP_PROP_POS_MSEC)
+                    .ok()
+                    .filter(|ms| ms.is_finite() && *ms >= 0.0)
+                    .map(|ms| ms / 1e3);
+                return Some((mat, pts_s));
+            }
+            failed += 1;
+            let more_listed = self.count.is_some_and(|c| self.next_index < c);
+            if !more_listed || failed >= MAX_FAILED_READS {
+                return None;
+            }
+        }
+    }
+
+    /// The index of a frame at presentation time `pts_s`: the next one, or later by the
+    /// frames its time skips over (frames OpenCV could not decode).
+    fn index_at(&self, pts_s: Option<f64>) -> usize {
+        match (pts_s, self.last_pts_s) {
+            (Some(now), Some(last)) => {
+                let periods = ((now - last) / self.period_s).round();
+                if periods >= 2.0 {
+                    self.next_index + (periods as usize - 1)
+                } else {
+                    self.next_index
+                }
+            }
+            _ => self.next_index,
+        }
     }
 }
 
@@ -114,34 +215,55 @@ impl Iterator for VideoFrames {
     type Item = FrameItem;
 
     fn next(&mut self) -> Option<FrameItem> {
+        if let Some(item) = self.pending.pop_front() {
+            return Some(item);
+        }
         if self.done {
             return None;
         }
-        let mut mat = Mat::default();
-        match self.capture.read(&mut mat) {
-            Ok(true) if !mat.empty() => {}
-            Ok(_) => {
-                self.done = true;
-                return None;
+        let Some((mat, pts_s)) = self.read_next() else {
+            self.done = true;
+            if let Some(count) = self.count {
+                let detail = format!(
+                    "not decoded: the video stops decoding at frame {}, and its container \
+                     lists {count} frames",
+                    self.next_index
+                );
+                self.queue_missing(count, &detail);
             }
-            Err(e) => {
-                return Some(self.skip(format!("cannot decode the frame: {}", e.message)));
-            }
-        }
-        let item = match mat_to_gray(&mat) {
-            Ok(image) => {
-                let t = self.start_ns + (self.index as f64 * self.period_ns).round() as u64;
-                FrameItem::Frame(RawFrame {
-                    index: self.index,
-                    timestamp_ns: t,
-                    place: format!("video frame {}", self.index),
-                    payload: Payload::Decoded(image),
-                    truth: None,
-                })
-            }
-            Err(detail) => return Some(self.skip(detail)),
+            return self.pending.pop_front();
         };
-        self.index += 1;
-        Some(item)
+        let index = self.index_at(pts_s);
+        self.queue_missing(
+            index,
+            "not decoded: the frame's data is corrupt (the next frame's presentation time \
+             skips over it)",
+        );
+        let timestamp_ns = match pts_s {
+            Some(p) if self.last_pts_s.is_none_or(|last| p > last) => self.stamp(p),
+            // No presentation time: one period after the last frame's.
+            _ => self.stamp(self.last_pts_s.map_or(0.0, |l| l + self.period_s)),
+        };
+        self.last_pts_s = Some((timestamp_ns - self.start_ns) as f64 / 1e9);
+        self.next_index = index + 1;
+        let place = format!("video frame {index}");
+        let item = match mat_to_gray(&mat) {
+            Ok(image) => FrameItem::Frame(RawFrame {
+                index,
+                timestamp_ns,
+                place,
+                payload: Payload::Decoded(image),
+                truth: None,
+            }),
+            Err(detail) => FrameItem::Skip(Skip {
+                index: Some(index),
+                timestamp_ns: Some(timestamp_ns),
+                place,
+                reason: SkipReason::UnknownEncoding,
+                detail,
+            }),
+        };
+        self.pending.push_back(item);
+        self.pending.pop_front()
     }
 }
