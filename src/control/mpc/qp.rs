@@ -221,7 +221,11 @@ impl QpData {
         let mut row = layout.n_eq();
         for k in 0..n {
             for i in 0..3 {
-                debug_assert_eq!(row, layout.input_row(k, i));
+                assert_eq!(
+                    row,
+                    layout.input_row(k, i),
+                    "the input bounds follow the equalities"
+                );
                 a_trip.push(row, layout.u(k, i), 1.0);
                 b[row] = settings.v_max[i];
                 a_trip.push(row + 1, layout.u(k, i), -1.0);
@@ -247,7 +251,7 @@ impl QpData {
                 row += 1;
             }
         }
-        debug_assert_eq!(row, rows);
+        assert_eq!(row, rows, "every constraint row is filled");
         let (a, slot) = a_trip.build();
         let a_slots = a_ids.iter().map(|ids| ids.map(|id| slot[id])).collect();
         let b_slots = b_ids.iter().map(|ids| ids.map(|id| slot[id])).collect();
