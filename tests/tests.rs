@@ -1,6 +1,7 @@
 //! Integration tests, compiled as one binary.
 
 mod allocation;
+mod bad_inputs;
 mod cli;
 mod eval;
 mod failsafe;

@@ -1,0 +1,2 @@
+hydro:
+  yaw_inertia_kgm2: 0
