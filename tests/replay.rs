@@ -3,6 +3,7 @@
 //! `scripts/setup`) against the same frames as a folder, a video through OpenCV, the EuRoC
 //! reader on a hand-made folder, every bad-input case, and `record` / `replay` end to end.
 
+use crate::bags::{image_cdr, write_bag};
 use crate::support::quadboat;
 use quadboat::dataset::euroc::{EurocWriter, ImageFormat, SensorYaml};
 use quadboat::dataset::replay::{replay, FrameRecord, ReplaySettings, ReplaySummary};
@@ -690,58 +691,6 @@ fn replay_cli(input: &Path, out_dir: &Path, extra: &[&str]) -> (Output, serde_js
     (out, summary)
 }
 
-/// CDR bytes of a 2x2 `sensor_msgs/msg/Image` (little endian) with `encoding`.
-fn image_cdr(encoding: &str, stamp_s: i32) -> Vec<u8> {
-    let mut b = vec![0x00, 0x01, 0x00, 0x00];
-    b.extend(stamp_s.to_le_bytes());
-    b.extend(0u32.to_le_bytes());
-    b.extend(1u32.to_le_bytes());
-    b.extend([0u8, 0, 0, 0]); // "" and padding to 4
-    b.extend(2u32.to_le_bytes());
-    b.extend(2u32.to_le_bytes());
-    let s = format!("{encoding}\0");
-    b.extend((s.len() as u32).to_le_bytes());
-    b.extend(s.as_bytes());
-    b.push(0); // is_bigendian
-    while (b.len() - 4) % 4 != 0 {
-        b.push(0);
-    }
-    b.extend(2u32.to_le_bytes()); // step
-    b.extend(4u32.to_le_bytes());
-    b.extend([1u8, 2, 3, 4]);
-    b
-}
-
-fn write_bag(path: &Path, channels: &[(&str, &str)], messages: &[(usize, u64, Vec<u8>)]) {
-    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
-    // Unchunked, uncompressed: each message is its own record, so a cut file keeps the
-    // messages before the cut.
-    let options = mcap::WriteOptions::new()
-        .compression(None)
-        .use_chunks(false);
-    let mut w = mcap::Writer::with_options(file, options).unwrap();
-    let ids: Vec<u16> = channels
-        .iter()
-        .map(|(topic, schema)| {
-            let s = w.add_schema(schema, "ros2msg", b"").unwrap();
-            w.add_channel(s, topic, "cdr", &Default::default()).unwrap()
-        })
-        .collect();
-    for (i, (ch, t, data)) in messages.iter().enumerate() {
-        w.write_to_known_channel(
-            &mcap::records::MessageHeader {
-                channel_id: ids[*ch],
-                sequence: i as u32,
-                log_time: *t,
-                publish_time: *t,
-            },
-            data,
-        )
-        .unwrap();
-    }
-    w.finish().unwrap();
-}
-
 #[test]
 fn bad_bags_are_reported() {
     let tmp = tempfile::tempdir().unwrap();
@@ -1114,4 +1063,21 @@ fn a_video_cut_short_accounts_for_the_frames_its_container_lists() {
         .map(|(i, _, _)| *i)
         .collect();
     assert_eq!(skipped, vec![9, 10, 11], "{items:?}");
+}
+
+/// A camera mount that is a half turn give or take 1e-12 (a sensor.yaml written with fewer
+/// digits) is read as the nearest rotation; the iterative conversion used before never
+/// returned for it (a fuzzing find, `tests/data/fuzz/dataset/`).
+#[test]
+fn a_mount_a_hair_off_a_half_turn_is_read_as_the_nearest_rotation() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/bad/frames-listing-in-time-order/ds/cam0/sensor.yaml");
+    let exact: SensorYaml = serde_yaml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let mut off = exact.clone();
+    assert_eq!(off.T_BS.data[4], -1.0);
+    off.T_BS.data[4] = -1.000_000_000_001;
+    let (_, a) = exact.to_camera(&path).unwrap();
+    let (_, b) = off.to_camera(&path).unwrap();
+    let angle = a.T_body_cam.rotation.angle_to(&b.T_body_cam.rotation);
+    assert!(angle < 1e-9, "{angle} rad apart");
 }

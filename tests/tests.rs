@@ -2,6 +2,8 @@
 
 mod allocation;
 mod bad_inputs;
+#[path = "common/bags.rs"]
+mod bags;
 mod cli;
 mod eval;
 mod failsafe;

@@ -176,7 +176,11 @@ impl SensorYaml {
         if d[12..15].iter().any(|&v| v != 0.0) || d[15] != 1.0 {
             return Err(invalid("T_BS", "the last row must be [0, 0, 0, 1]".into()));
         }
-        let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&r));
+        // Shepperd's closed form, normalised: within the 1e-4 checked above, the nearest
+        // unit quaternion. (nalgebra's iterative `Rotation3::from_matrix` from the identity
+        // never ends for a half turn that is slightly off, such as this mount's.)
+        let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
+        let rotation = UnitQuaternion::new_normalize(q.into_inner());
         let mount = CameraMount {
             T_body_cam: Isometry3::from_parts(Translation3::new(d[3], d[7], d[11]), rotation),
         };

@@ -48,6 +48,54 @@ fn list(topics: &BTreeMap<String, TopicInfo>) -> String {
 /// The largest bag read: 4 GiB (the bag is held in memory while its frames stream).
 pub const MAX_BAG_FILE_BYTES: u64 = 4 << 30;
 
+/// The largest record (or decompressed chunk) a bag may hold, beyond its own length: a
+/// damaged length field cannot make the reader reserve gigabytes.
+pub const MIN_RECORD_LIMIT_BYTES: usize = 64 << 20;
+
+/// The messages of an MCAP file in memory, in file order, read with every record bounded:
+/// by the file's length, or [`MIN_RECORD_LIMIT_BYTES`] for a decompressed chunk of a small
+/// file. (The crate's `MessageStream` sets no bound, so a damaged length reserves what it
+/// says.)
+struct Messages<'a> {
+    reader: mcap::sans_io::MessageReader,
+    bytes: &'a [u8],
+    position: usize,
+}
+
+impl<'a> Messages<'a> {
+    fn new(bytes: &'a [u8]) -> Self {
+        let options = mcap::sans_io::LinearReaderOptions::default()
+            .with_record_length_limit(bytes.len().max(MIN_RECORD_LIMIT_BYTES));
+        Self {
+            reader: mcap::sans_io::MessageReader::new_with_options(options),
+            bytes,
+            position: 0,
+        }
+    }
+}
+
+impl Iterator for Messages<'_> {
+    type Item = Result<mcap::Message<'static>, mcap::McapError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            match self.reader.next_event()? {
+                Ok(mcap::sans_io::MessageReadEvent::ReadRequest(wanted)) => {
+                    // Never more than the file has left: the buffer grows with what is read.
+                    let n = wanted.min(self.bytes.len() - self.position);
+                    self.reader
+                        .insert(n)
+                        .copy_from_slice(&self.bytes[self.position..self.position + n]);
+                    self.reader.notify_read(n);
+                    self.position += n;
+                }
+                Ok(mcap::sans_io::MessageReadEvent::Message(m)) => return Some(Ok(m)),
+                Err(e) => return Some(Err(e)),
+            }
+        }
+    }
+}
+
 /// The first bytes of every MCAP file (the MCAP specification's magic, version 0).
 const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
@@ -74,10 +122,6 @@ pub fn open(path: &Path, options: &OpenOptions) -> Result<Dataset, DatasetError>
             ),
         },
     })?;
-    let bad_bag = |e: &dyn std::fmt::Display| DatasetError::Io {
-        file: path.to_path_buf(),
-        message: format!("not a readable MCAP file: {e}"),
-    };
     if !bytes.starts_with(MCAP_MAGIC) {
         return Err(DatasetError::Io {
             file: path.to_path_buf(),
@@ -90,8 +134,7 @@ pub fn open(path: &Path, options: &OpenOptions) -> Result<Dataset, DatasetError>
     // First pass: channels, counts, the first CameraInfo of each topic.
     let mut topics: BTreeMap<String, TopicInfo> = BTreeMap::new();
     let mut infos: BTreeMap<String, Vec<u8>> = BTreeMap::new();
-    let stream = mcap::MessageStream::new(&bytes).map_err(|e| bad_bag(&e))?;
-    for m in stream {
+    for m in Messages::new(&bytes) {
         let Ok(m) = m else { break };
         let schema = m
             .channel
@@ -222,11 +265,8 @@ fn camera_of(
 
 /// Sends the frames of `topic`; stops when the receiver is gone.
 fn stream_frames(bytes: &[u8], topic: &str, tx: &std::sync::mpsc::SyncSender<FrameItem>) {
-    let Ok(stream) = mcap::MessageStream::new(bytes) else {
-        return;
-    };
     let mut n = 0usize;
-    for m in stream {
+    for m in Messages::new(bytes) {
         let m = match m {
             Ok(m) => m,
             Err(e) => {

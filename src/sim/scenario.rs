@@ -104,9 +104,17 @@ impl SimMission {
     /// # Errors
     /// [`ConfigError`] with the file, line and column, from whichever reader rejects it.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = crate::config::read_text(path)?;
-        let mission = MissionSpec::parse(&text, path)?;
-        let scenario = crate::config::parse_yaml(&text, path)?;
+        Self::parse(&crate::config::read_text(path)?, path)
+    }
+
+    /// [`SimMission::load`] of a file's `text` already read from `path` (which locates the
+    /// vehicle file and names the file in errors).
+    ///
+    /// # Errors
+    /// As [`SimMission::load`].
+    pub fn parse(text: &str, path: &Path) -> Result<Self, ConfigError> {
+        let mission = MissionSpec::parse(text, path)?;
+        let scenario = crate::config::parse_yaml(text, path)?;
         Ok(Self { mission, scenario })
     }
 
