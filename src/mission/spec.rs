@@ -1152,6 +1152,12 @@ impl Validate for MissionSpec {
     }
 }
 
+/// The most targets a world may have.
+pub const MAX_TARGETS: usize = 64;
+
+/// The most tags a target may carry.
+pub const MAX_TAGS_PER_TARGET: usize = 16;
+
 impl MissionSpec {
     fn world_validate(&self) -> Result<(), RangeError> {
         let w = &self.world;
@@ -1159,7 +1165,15 @@ impl MissionSpec {
             check_positive("world.shore.size_m[0]", z.size_m[0])?;
             check_positive("world.shore.size_m[1]", z.size_m[1])?;
         }
+        if w.targets.len() > MAX_TARGETS {
+            return Err(RangeError::new(
+                "world.targets",
+                format!("{} targets", w.targets.len()),
+                format!("at most {MAX_TARGETS} targets"),
+            ));
+        }
         let mut seen: HashSet<&str> = HashSet::new();
+        let mut tag_ids: HashMap<(&str, u32), usize> = HashMap::new();
         for (i, t) in w.targets.iter().enumerate() {
             if !seen.insert(&t.name) {
                 return Err(RangeError::new(
@@ -1169,13 +1183,27 @@ impl MissionSpec {
                 ));
             }
             check_position(&format!("world.targets[{i}].position_m"), &t.position_m)?;
+            if t.tags.len() > MAX_TAGS_PER_TARGET {
+                return Err(RangeError::new(
+                    format!("world.targets[{i}].tags"),
+                    format!("{} tags", t.tags.len()),
+                    format!("at most {MAX_TAGS_PER_TARGET} tags on a target"),
+                ));
+            }
             for (k, tag) in t.tags.iter().enumerate() {
-                check_range(
-                    &format!("world.targets[{i}].tags[{k}].size_m"),
-                    tag.size_m,
-                    0.005,
-                    5.0,
-                )?;
+                let field = format!("world.targets[{i}].tags[{k}]");
+                check_range(&format!("{field}.size_m"), tag.size_m, 0.005, 5.0)?;
+                if let Some(other) = tag_ids.insert((&tag.family, tag.id), i) {
+                    return Err(RangeError::new(
+                        format!("{field}.id"),
+                        tag.id,
+                        format!(
+                            "an id no other {} tag has (target {other} has it): a tag the \
+                             camera sees must say which one it is",
+                            tag.family
+                        ),
+                    ));
+                }
             }
         }
         Ok(())
