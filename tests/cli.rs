@@ -301,3 +301,46 @@ fn worker_and_trial_counts_beyond_their_limits_are_refused_before_any_work() {
         assert!(!out_dir.exists(), "{args:?} wrote {}", out_dir.display());
     }
 }
+
+/// `detect --camera` reads the `cam0/sensor.yaml` that `record` writes, and gives the same
+/// poses as the same calibration written as a ROS camera_info file (it refused the field
+/// `sensor_type` before).
+#[test]
+fn detect_reads_a_datasets_sensor_yaml_like_the_same_camera_info() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let sensor = root.join("datasets/indoor-approach/cam0/sensor.yaml");
+    let image = root.join("datasets/indoor-approach/cam0/data/20000000.jpg");
+    let tmp = tempfile::tempdir().unwrap();
+    let info = tmp.path().join("camera_info.yaml");
+    std::fs::write(
+        &info,
+        "image_width: 640\nimage_height: 480\ncamera_name: cam0\n\
+         camera_matrix: {rows: 3, cols: 3, data: [500, 0, 319.5, 0, 500, 239.5, 0, 0, 1]}\n\
+         distortion_model: plumb_bob\n\
+         distortion_coefficients: {rows: 1, cols: 5, data: [0, 0, 0, 0, 0]}\n",
+    )
+    .unwrap();
+    let detect = |camera: &Path| {
+        let out = quadboat(&[
+            "detect",
+            image.to_str().unwrap(),
+            "--camera",
+            camera.to_str().unwrap(),
+            "--tag-size",
+            "0.12",
+            "--json",
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let from_sensor = detect(&sensor);
+    let from_info = detect(&info);
+    assert_eq!(from_sensor, from_info);
+    let detections = from_sensor[0]["detections"].as_array().unwrap();
+    assert_eq!(detections.len(), 1, "{from_sensor}");
+    assert!(detections[0]["pose"].is_object(), "{from_sensor}");
+}

@@ -23,7 +23,8 @@ pub struct DetectArgs {
     /// Quad decimation factor (1 = full resolution).
     #[arg(long, default_value_t = 2.0)]
     pub decimate: f32,
-    /// Camera calibration (ROS camera_info or OpenCV YAML), to estimate tag poses.
+    /// Camera calibration (ROS camera_info, OpenCV YAML, or a dataset's cam0/sensor.yaml as
+    /// `record` writes it), to estimate tag poses.
     #[arg(long, requires = "tag_size")]
     pub camera: Option<PathBuf>,
     /// Tag size in metres (outer edge of the black border), to estimate tag poses.
@@ -93,7 +94,7 @@ impl DetectArgs {
         }
         let mut detector = builder.build().context("building the detector")?;
         let camera = match &self.camera {
-            Some(path) => Some(CameraModel::load(path).context("--camera")?),
+            Some(path) => Some(load_camera(path).context("--camera")?),
             None => None,
         };
         if let Some(s) = self.tag_size {
@@ -216,4 +217,15 @@ fn print_table(out: &mut impl Write, reports: &[ImageReport]) -> std::io::Result
         }
     }
     Ok(())
+}
+
+/// A camera calibration file: a dataset's `sensor.yaml` (told by its `sensor_type` key), or
+/// a ROS `camera_info` or OpenCV calibration.
+fn load_camera(path: &Path) -> anyhow::Result<CameraModel> {
+    let text = quadboat::config::read_text(path)?;
+    if text.lines().any(|l| l.starts_with("sensor_type:")) {
+        let sensor = quadboat::dataset::euroc::SensorYaml::load(path)?;
+        return Ok(sensor.to_camera(path)?.0);
+    }
+    Ok(CameraModel::parse(&text, path)?)
 }

@@ -87,6 +87,14 @@ fn radtan() -> String {
 }
 
 impl SensorYaml {
+    /// Reads and checks a `cam0/sensor.yaml`.
+    ///
+    /// # Errors
+    /// [`DatasetError`] naming the file, the line and column or the field.
+    pub fn load(path: &Path) -> Result<Self, DatasetError> {
+        read_yaml(path)
+    }
+
     /// The sensor file of a camera model, mount and rate.
     pub fn new(camera: &CameraModel, mount: &CameraMount, rate_hz: f64, comment: &str) -> Self {
         let m = mount.T_body_cam.to_homogeneous();
