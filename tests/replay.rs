@@ -874,9 +874,25 @@ fn record_then_replay_end_to_end() {
     let first = det.lines().nth(1).unwrap();
     let v: Vec<&str> = first.split(',').collect();
     let (x, y): (f64, f64) = (v[5].parse().unwrap(), v[6].parse().unwrap());
-    let png = image::open(out_dir.join("annotated").join(format!("{}.png", v[1])))
+    // Named by zero-padded time stamp: a text sort is a time sort.
+    let mut names: Vec<String> = std::fs::read_dir(out_dir.join("annotated"))
         .unwrap()
-        .to_rgb8();
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    let stamps: Vec<u64> = names
+        .iter()
+        .map(|n| n.trim_end_matches(".png").parse().unwrap())
+        .collect();
+    assert!(stamps.windows(2).all(|w| w[0] < w[1]), "{names:?}");
+    assert!(names.iter().all(|n| n.len() == 24), "{names:?}");
+    let png = image::open(
+        out_dir
+            .join("annotated")
+            .join(format!("{:020}.png", v[1].parse::<u64>().unwrap())),
+    )
+    .unwrap()
+    .to_rgb8();
     let [r, g, b] = png.get_pixel(x.floor() as u32, y.floor() as u32).0;
     assert!(g > 200 && r < 60 && b < 60, "{r} {g} {b} at {x} {y}");
 }
@@ -1080,4 +1096,25 @@ fn a_mount_a_hair_off_a_half_turn_is_read_as_the_nearest_rotation() {
     let (_, b) = off.to_camera(&path).unwrap();
     let angle = a.T_body_cam.rotation.angle_to(&b.T_body_cam.rotation);
     assert!(angle < 1e-9, "{angle} rad apart");
+}
+
+/// Annotated frames say `no tag` when nothing was detected, and only then (the outdoor
+/// dataset loses the tag in 11 frames).
+#[test]
+fn annotated_frames_without_a_detection_say_no_tag() {
+    use quadboat::dataset::annotate::status_line;
+    let (_, records) = run(
+        open_dir(&shipped("outdoor-waves")),
+        &ReplaySettings::default(),
+    );
+    let without: Vec<&FrameRecord> = records.iter().filter(|r| r.detections.is_empty()).collect();
+    assert_eq!(without.len(), 11);
+    for r in &records {
+        assert_eq!(
+            status_line(r).contains("no tag"),
+            r.detections.is_empty(),
+            "{}",
+            status_line(r)
+        );
+    }
 }

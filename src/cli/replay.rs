@@ -3,7 +3,7 @@
 
 use anyhow::Context;
 use clap::Args;
-use quadboat::dataset::annotate::write_annotated;
+use quadboat::dataset::annotate::{annotated_name, write_annotated};
 use quadboat::dataset::open_loop::{settle_decisions, DecisionSample};
 use quadboat::dataset::replay::{replay, FrameRecord, ReplayProgress, ReplaySettings};
 use quadboat::dataset::{open, OpenOptions};
@@ -279,7 +279,7 @@ impl ReplayArgs {
                     estimate: record.estimate.as_ref().map(|e| e.error),
                 });
                 if annotate {
-                    let path = annotate_dir.join(format!("{}.png", record.timestamp_ns));
+                    let path = annotate_dir.join(annotated_name(record.timestamp_ns));
                     write_annotated(&path, frame, record, &camera, &spec)?;
                 }
                 Ok(())

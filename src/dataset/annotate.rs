@@ -1,7 +1,7 @@
 //! Annotated replay frames: the grey frame in colour with each detection's outline and id,
 //! the tag axes of its pose (x red, y green, z blue, half a tag long), the true corners when
 //! known (small white squares), and a text line with the measured body-frame error and the
-//! estimate. Drawn with plotters on the frame's pixels, text in the embedded DejaVu font.
+//! estimate (or `no tag`). Files are named by zero-padded time stamp ([`annotated_name`]). Drawn with plotters on the frame's pixels, text in the embedded DejaVu font.
 
 use super::replay::FrameRecord;
 use super::{DatasetSpec, Frame};
@@ -35,6 +35,37 @@ pub fn write_annotated(
         .ok_or_else(|| format!("{}: buffer size mismatch", path.display()))?;
     img.save(path)
         .map_err(|e| format!("{}: cannot write: {e}", path.display()))
+}
+
+/// The file name of a frame's annotated image: its time stamp zero-padded to 20 digits, so
+/// names sort as text in time order (`ffmpeg -pattern_type glob -i '*.png'`).
+pub fn annotated_name(timestamp_ns: u64) -> String {
+    format!("{timestamp_ns:020}.png")
+}
+
+/// The text line over an annotated frame: its time, the measured body-frame error and its
+/// difference from the truth when known, or `no tag` when nothing was detected.
+pub fn status_line(record: &FrameRecord) -> String {
+    let mut line = format!("t {:.3} s", record.timestamp_ns as f64 / 1e9);
+    if record.detections.is_empty() {
+        line += "  no tag";
+    }
+    if let Some(e) = &record.error {
+        line += &format!(
+            "  x_e {:+.3} m  y_e {:+.3} m  psi_e {:+.1} deg",
+            e.x_e_m,
+            e.y_e_m,
+            e.psi_e_rad.to_degrees()
+        );
+    }
+    if let (Some(m), Some(t)) = (&record.error, &record.true_error) {
+        line += &format!(
+            "  (err {:.1} mm, {:.1} mm)",
+            (m.x_e_m - t.x_e_m) * 1e3,
+            (m.y_e_m - t.y_e_m) * 1e3
+        );
+    }
+    line
 }
 
 fn px(p: &nalgebra::Point2<f64>) -> (i32, i32) {
@@ -91,22 +122,7 @@ fn draw(
             (FONT, 14).into_font().color(&YELLOW),
         ))?;
     }
-    let mut line = format!("t {:.3} s", record.timestamp_ns as f64 / 1e9);
-    if let Some(e) = &record.error {
-        line += &format!(
-            "  x_e {:+.3} m  y_e {:+.3} m  psi_e {:+.1} deg",
-            e.x_e_m,
-            e.y_e_m,
-            e.psi_e_rad.to_degrees()
-        );
-    }
-    if let (Some(m), Some(t)) = (&record.error, &record.true_error) {
-        line += &format!(
-            "  (err {:.1} mm, {:.1} mm)",
-            (m.x_e_m - t.x_e_m) * 1e3,
-            (m.y_e_m - t.y_e_m) * 1e3
-        );
-    }
+    let line = status_line(record);
     root.draw(&Rectangle::new(
         [(0, 0), (size.0 as i32, 20)],
         BLACK.mix(0.6).filled(),
