@@ -24,6 +24,7 @@ fn open_topic(path: &Path, topic: &str) -> Dataset {
         path,
         &OpenOptions {
             topic: Some(topic.into()),
+            tag: None,
         },
     )
     .unwrap_or_else(|e| panic!("{e}"))
@@ -262,6 +263,7 @@ fn mcap_bag_from_an_independent_writer_replays_like_the_folder() {
         &bag,
         &OpenOptions {
             topic: Some("/cam1/image_raw".into()),
+            tag: None,
         },
     ) else {
         panic!("absent topic")
@@ -1117,4 +1119,51 @@ fn annotated_frames_without_a_detection_say_no_tag() {
             status_line(r)
         );
     }
+}
+
+/// A bag without its sidecar YAML replays with `--family` and `--tag-size` standing in for
+/// it: the same detections as with the sidecar (the camera from the bag's CameraInfo); with
+/// neither, the error names what may stand in.
+#[test]
+fn a_bag_without_a_sidecar_takes_the_tag_from_the_options() {
+    use quadboat::dataset::TagOption;
+    use quadboat::perception::apriltag::TagFamily;
+    let tmp = tempfile::tempdir().unwrap();
+    let folder = tmp.path().join("folder");
+    png_copy("indoor-approach", &folder, 4);
+    let bag = tmp.path().join("frames.mcap");
+    let out = Command::new(venv_python())
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scripts/bag_from_dataset.py"
+        ))
+        .arg(&folder)
+        .arg(&bag)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let settings = ReplaySettings::default();
+    let (_, with_sidecar) = run(open_topic(&bag, "/cam0/image_raw"), &settings);
+    std::fs::remove_file(tmp.path().join("frames.yaml")).unwrap();
+    let mut options = OpenOptions {
+        topic: Some("/cam0/image_raw".into()),
+        tag: None,
+    };
+    let Err(e) = open(&bag, &options) else {
+        panic!("a bag without a sidecar or a tag opened")
+    };
+    assert!(e.to_string().contains("`--family` and `--tag-size`"), "{e}");
+    options.tag = Some(TagOption {
+        family: TagFamily::Tag36h11,
+        id: 0,
+        size_m: 0.12,
+    });
+    let (s, without) = run(open(&bag, &options).unwrap(), &settings);
+    assert_eq!(s.frames_read, 4);
+    assert_eq!(corner_rows(&without), corner_rows(&with_sidecar));
+    assert_eq!(corner_rows(&without).len(), 4);
 }

@@ -6,7 +6,7 @@ use clap::Args;
 use quadboat::dataset::annotate::{annotated_name, write_annotated};
 use quadboat::dataset::open_loop::{settle_decisions, DecisionSample};
 use quadboat::dataset::replay::{replay, FrameRecord, ReplayProgress, ReplaySettings};
-use quadboat::dataset::{open, OpenOptions};
+use quadboat::dataset::{open, OpenOptions, TagOption};
 use quadboat::sim::scenario::SimMission;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -16,7 +16,8 @@ use std::process::ExitCode;
 #[derive(Debug, Args)]
 pub struct ReplayArgs {
     /// A dataset folder (EuRoC layout), a `.mcap` bag or a video file (bags and videos need
-    /// a sidecar `NAME.yaml`).
+    /// a sidecar `NAME.yaml`, or `--family` and `--tag-size`; a video's sidecar also gives
+    /// its camera).
     pub dataset: PathBuf,
     /// Output directory (default `replays/<dataset name>`).
     #[arg(long)]
@@ -24,6 +25,16 @@ pub struct ReplayArgs {
     /// The image topic of a bag.
     #[arg(long)]
     pub topic: Option<String>,
+    /// The tag family to look for in a bag or video without a sidecar YAML (with
+    /// `--tag-size`; a sidecar, when present, names the tags instead).
+    #[arg(long, requires = "tag_size")]
+    pub family: Option<String>,
+    /// The tag's size, m (outer edge of the black border), with `--family`.
+    #[arg(long, requires = "family")]
+    pub tag_size: Option<f64>,
+    /// The tag's id, with `--family`.
+    #[arg(long, default_value_t = 0, requires = "family")]
+    pub tag_id: u32,
     /// Use every N-th frame.
     #[arg(long, default_value_t = 1)]
     pub every: usize,
@@ -212,8 +223,22 @@ impl ReplayArgs {
             Some(p) => Some(SimMission::load(p).context("--mission")?.mission),
             None => None,
         };
+        let tag = match (&self.family, self.tag_size) {
+            (Some(family), Some(size_m)) => Some(TagOption {
+                size_m: {
+                    quadboat::config::check_range("--tag-size", size_m, 0.005, 5.0)?;
+                    size_m
+                },
+                family: family
+                    .parse()
+                    .map_err(|e| anyhow::anyhow!("--family {family}: {e}"))?,
+                id: self.tag_id,
+            }),
+            _ => None,
+        };
         let options = OpenOptions {
             topic: self.topic.clone(),
+            tag,
         };
         let dataset = match open(&self.dataset, &options) {
             Ok(d) => d,

@@ -110,7 +110,7 @@ fn is_image(schema: &str) -> bool {
 /// topic (or several and no `--topic`), an absent `--topic` (the error lists the topics), or
 /// no camera intrinsics.
 pub fn open(path: &Path, options: &OpenOptions) -> Result<Dataset, DatasetError> {
-    let side = SidecarYaml::load_for(path)?;
+    let side = SidecarYaml::load_or(path, options.tag.as_ref())?;
     let bytes = read_capped(path, MAX_BAG_FILE_BYTES).map_err(|e| DatasetError::Io {
         file: path.to_path_buf(),
         message: match e {

@@ -148,13 +148,40 @@ impl SidecarYaml {
     /// # Errors
     /// [`DatasetError`] when it is missing, does not parse or has bad values.
     pub fn load_for(media: &Path) -> Result<Self, DatasetError> {
+        Self::load_or(media, None)
+    }
+
+    /// The sidecar of `media`, or when it has none, one naming `tag` alone (no camera: a bag
+    /// gives it by its CameraInfo).
+    ///
+    /// # Errors
+    /// [`DatasetError`] when the sidecar is missing and no tag is given, or it does not parse
+    /// or has bad values.
+    pub fn load_or(media: &Path, tag: Option<&TagOption>) -> Result<Self, DatasetError> {
         let path = Self::path_for(media);
+        if let (false, Some(tag)) = (path.exists(), tag) {
+            let side = Self {
+                name: String::new(),
+                description: String::new(),
+                tag_family: tag.family,
+                tags: vec![TagSpec {
+                    id: tag.id,
+                    size_m: tag.size_m,
+                }],
+                target_id: Some(tag.id),
+                sensor: None,
+                start_time_ns: 0,
+            };
+            side.spec().check(&path)?;
+            return Ok(side);
+        }
         if !path.exists() {
             return Err(DatasetError::Io {
                 file: path,
                 message: format!(
                     "missing: {} needs a sidecar YAML naming `tag_family` and `tags` \
-                     (and for a video `sensor`), see src/dataset/mod.rs",
+                     (and for a video `sensor`), see src/dataset/mod.rs; for a bag, \
+                     `--family` and `--tag-size` may stand in for it",
                     media.display()
                 ),
             });
@@ -415,6 +442,20 @@ impl std::fmt::Debug for Dataset {
 pub struct OpenOptions {
     /// The image topic of a bag (default: the only image topic, or an error listing them).
     pub topic: Option<String>,
+    /// The tag to look for in a bag or video that has no sidecar YAML (a sidecar, when
+    /// there is one, names the tags).
+    pub tag: Option<TagOption>,
+}
+
+/// The tag of a bag or video without a sidecar: `replay --family F --tag-size S [--tag-id I]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TagOption {
+    /// Its family.
+    pub family: TagFamily,
+    /// Its id.
+    pub id: u32,
+    /// Outer edge of the black border, m.
+    pub size_m: f64,
 }
 
 /// Opens a dataset: a folder (EuRoC layout), a `.mcap` file, or any other file as a video.
@@ -435,7 +476,7 @@ pub fn open(path: &Path, options: &OpenOptions) -> Result<Dataset, DatasetError>
     {
         mcap::open(path, options)
     } else {
-        video::open(path)
+        video::open(path, options)
     }
 }
 

@@ -12,7 +12,8 @@
 //! Rec. 709 weights, as PNG and JPEG frames do.
 
 use super::{
-    Dataset, DatasetError, FrameItem, Payload, RawFrame, SidecarYaml, Skip, SkipReason, TimeOrder,
+    Dataset, DatasetError, FrameItem, OpenOptions, Payload, RawFrame, SidecarYaml, Skip,
+    SkipReason, TimeOrder,
 };
 use image::GrayImage;
 use opencv::core::{Mat, MatTraitConst, MatTraitConstManual};
@@ -25,8 +26,8 @@ use std::path::Path;
 /// # Errors
 /// [`DatasetError`] for a missing or bad sidecar (it must have `sensor`), or a file OpenCV
 /// cannot open as a video.
-pub fn open(path: &Path) -> Result<Dataset, DatasetError> {
-    let side = SidecarYaml::load_for(path)?;
+pub fn open(path: &Path, options: &OpenOptions) -> Result<Dataset, DatasetError> {
+    let side = SidecarYaml::load_or(path, options.tag.as_ref())?;
     let side_path = SidecarYaml::path_for(path);
     let sensor = side.sensor.clone().ok_or_else(|| DatasetError::Invalid {
         file: side_path.clone(),

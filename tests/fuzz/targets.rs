@@ -296,6 +296,7 @@ fn run_sidecar_input(input: &[u8], dir: &Path) -> Outcome {
     std::fs::write(dir.join("bag.yaml"), input).unwrap();
     let options = OpenOptions {
         topic: Some("/cam/image_raw".into()),
+        tag: None,
     };
     let dataset = open(&dir.join("bag.mcap"), &options).map_err(|e| e.to_string())?;
     dataset.frames.for_each(drop);
@@ -324,6 +325,7 @@ fn run_mcap_input(input: &[u8], dir: &Path) -> Outcome {
     for topic in ["/cam/image_raw", "/cam/compressed"] {
         let options = OpenOptions {
             topic: Some(topic.into()),
+            tag: None,
         };
         drain_with(&dir.join("in.mcap"), &options)?;
     }
