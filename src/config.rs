@@ -282,6 +282,11 @@ pub fn read_text(path: &Path) -> Result<String, ConfigError> {
             ),
         },
     })?;
+    // A byte-order mark (some Windows editors write one) is not part of the YAML.
+    let bytes = match bytes.strip_prefix(b"\xEF\xBB\xBF") {
+        Some(rest) => rest.to_vec(),
+        None => bytes,
+    };
     String::from_utf8(bytes).map_err(|e| {
         let bytes = e.as_bytes();
         let at = e.utf8_error().valid_up_to();
@@ -306,6 +311,22 @@ pub fn read_text(path: &Path) -> Result<String, ConfigError> {
             ),
         }
     })
+}
+
+/// The longest parser message passed on, in characters: serde quotes the value it found,
+/// which may be a 10 MB literal.
+pub const MAX_MESSAGE_CHARS: usize = 400;
+
+/// `message` cut to [`MAX_MESSAGE_CHARS`], saying how much was left out.
+pub fn shortened(message: &str) -> String {
+    match message.char_indices().nth(MAX_MESSAGE_CHARS) {
+        None => message.to_string(),
+        Some((cut, _)) => format!(
+            "{} ... ({} more characters)",
+            &message[..cut],
+            message[cut..].chars().count()
+        ),
+    }
 }
 
 /// The largest configuration file (mission, campaign, vehicle, camera, sidecar) read: 16 MiB.
@@ -436,7 +457,7 @@ pub fn parse_yaml<T: DeserializeOwned + Validate>(
             file: origin.to_path_buf(),
             line: loc.as_ref().map(|l| l.line()),
             column: loc.as_ref().map(|l| l.column()),
-            message: e.to_string(),
+            message: shortened(&e.to_string()),
         }
     })?;
     let checked = non_finite_error(text).map_or_else(|| value.validate(), Err);
@@ -468,17 +489,22 @@ pub fn first_non_finite(value: &serde_yaml::Value) -> Option<(String, f64)> {
             first_non_finite(v).map(|(path, x)| (format!("[{i}]{}", dotted(&path)), x))
         }),
         Value::Mapping(map) => map.iter().find_map(|(k, v)| {
-            let key = match k {
-                Value::String(s) => s.clone(),
-                other => serde_yaml::to_string(other)
-                    .unwrap_or_default()
-                    .trim()
-                    .to_string(),
-            };
+            let key = key_text(k);
             first_non_finite(v).map(|(path, x)| (format!("{key}{}", dotted(&path)), x))
         }),
         Value::Tagged(t) => first_non_finite(&t.value),
         _ => None,
+    }
+}
+
+/// A mapping key as a field path names it.
+fn key_text(key: &serde_yaml::Value) -> String {
+    match key {
+        serde_yaml::Value::String(s) => s.clone(),
+        other => serde_yaml::to_string(other)
+            .unwrap_or_default()
+            .trim()
+            .to_string(),
     }
 }
 
@@ -491,10 +517,72 @@ fn dotted(path: &str) -> String {
     }
 }
 
-/// The range error of the first non-finite number of a YAML document, if any.
+/// The largest length any field may hold, m: 100 km. Every number under a key ending in
+/// `_m` (positions, sizes, offsets, waypoints) is checked against it.
+pub const MAX_LENGTH_M: f64 = 1e5;
+
+/// The largest angle any field may hold, degrees: 100 turns. Every number under a key ending
+/// in `_deg` is checked against it.
+pub const MAX_ANGLE_DEG: f64 = 36_000.0;
+
+/// The bound a key's unit suffix puts on the numbers under it.
+fn unit_bound(key: &str) -> Option<(f64, &'static str)> {
+    if key.ends_with("_m") {
+        Some((MAX_LENGTH_M, "a length within 100 km (|x| <= 1e5 m)"))
+    } else if key.ends_with("_deg") {
+        Some((
+            MAX_ANGLE_DEG,
+            "an angle within 100 turns (|x| <= 36000 deg)",
+        ))
+    } else {
+        None
+    }
+}
+
+/// The first number of a YAML tree beyond the bound of its field's unit ([`MAX_LENGTH_M`]
+/// under `*_m` keys, [`MAX_ANGLE_DEG`] under `*_deg` keys), as its field path, value and
+/// what is expected: a length of 1e300 m is finite but no place a vehicle can reach.
+pub fn first_out_of_bounds(value: &serde_yaml::Value) -> Option<(String, f64, &'static str)> {
+    out_of_bounds_under(value, None)
+}
+
+fn out_of_bounds_under(
+    value: &serde_yaml::Value,
+    bound: Option<(f64, &'static str)>,
+) -> Option<(String, f64, &'static str)> {
+    use serde_yaml::Value;
+    match value {
+        Value::Number(n) => {
+            let (limit, expected) = bound?;
+            n.as_f64()
+                .filter(|x| x.abs() > limit)
+                .map(|x| (String::new(), x, expected))
+        }
+        Value::Sequence(items) => items.iter().enumerate().find_map(|(i, v)| {
+            out_of_bounds_under(v, bound)
+                .map(|(path, x, e)| (format!("[{i}]{}", dotted(&path)), x, e))
+        }),
+        Value::Mapping(map) => map.iter().find_map(|(k, v)| {
+            let key = key_text(k);
+            out_of_bounds_under(v, unit_bound(&key).or(bound))
+                .map(|(path, x, e)| (format!("{key}{}", dotted(&path)), x, e))
+        }),
+        Value::Tagged(t) => out_of_bounds_under(&t.value, bound),
+        _ => None,
+    }
+}
+
+/// The range error of the first number of a YAML document that is not finite, or is beyond
+/// the bound of its unit ([`first_out_of_bounds`]), if any.
 pub fn non_finite_in(value: &serde_yaml::Value) -> Option<RangeError> {
-    first_non_finite(value)
-        .map(|(path, x)| RangeError::new(path, x, "a finite number (no .nan or .inf)"))
+    if let Some((path, x)) = first_non_finite(value) {
+        return Some(RangeError::new(
+            path,
+            x,
+            "a finite number (no .nan or .inf)",
+        ));
+    }
+    first_out_of_bounds(value).map(|(path, x, expected)| RangeError::new(path, number(x), expected))
 }
 
 fn non_finite_error(text: &str) -> Option<RangeError> {

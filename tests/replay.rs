@@ -989,6 +989,7 @@ fn grey_ramp_video(dir: &Path) -> (std::path::PathBuf, Vec<usize>) {
     let f = open_dir(&shipped("indoor-approach"));
     let mut sensor = SensorYaml::new(&f.camera, &f.mount, 7.5, "video");
     sensor.resolution = [64, 48];
+    sensor.intrinsics = [50.0, 50.0, 31.5, 23.5];
     let sidecar = serde_json::json!({
         "tag_family": "tag36h11",
         "tags": [{"id": 0, "size_m": 0.12}],

@@ -62,15 +62,12 @@ struct PoseReport {
     q: [f64; 4],
 }
 
+/// An image file as grey, with the size limits of replayed frames (checked from the file's
+/// size and the image header before decoding).
 fn read_gray(path: &Path) -> anyhow::Result<image::GrayImage> {
-    let reader = image::ImageReader::open(path)
-        .with_context(|| format!("{}: cannot open", path.display()))?
-        .with_guessed_format()
-        .with_context(|| format!("{}: cannot read", path.display()))?;
-    let decoded = reader
-        .decode()
-        .with_context(|| format!("{}: not a readable PNG or JPEG image", path.display()))?;
-    let gray = decoded.to_luma8();
+    let gray = quadboat::dataset::read_image(path).map_err(|(reason, detail)| {
+        anyhow::anyhow!("{}: {}: {detail}", path.display(), reason.name())
+    })?;
     if gray.width() == 0 || gray.height() == 0 {
         anyhow::bail!("{}: the image has zero size", path.display());
     }

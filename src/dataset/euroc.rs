@@ -154,10 +154,10 @@ impl SensorYaml {
         camera.distortion = distortion;
         crate::config::Validate::validate(&camera)
             .map_err(|e| invalid("intrinsics", e.to_string()))?;
-        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0) {
+        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= MAX_RATE_HZ) {
             return Err(invalid(
                 "rate_hz",
-                format!("{}: expected a rate in Hz > 0", self.rate_hz),
+                format!("{}: expected a rate in (0, {MAX_RATE_HZ}] Hz", self.rate_hz),
             ));
         }
         let t = &self.T_BS;
@@ -179,6 +179,18 @@ impl SensorYaml {
             return Err(invalid(
                 "T_BS",
                 "its rotation part is not a rotation (orthonormal, determinant 1)".into(),
+            ));
+        }
+        if [d[3], d[7], d[11]]
+            .iter()
+            .any(|t| t.abs() > MAX_MOUNT_OFFSET_M)
+        {
+            return Err(invalid(
+                "T_BS",
+                format!(
+                    "its translation is more than {MAX_MOUNT_OFFSET_M} m from the body: give \
+                     the camera's position on the vehicle, in metres"
+                ),
             ));
         }
         if d[12..15].iter().any(|&v| v != 0.0) || d[15] != 1.0 {
@@ -359,6 +371,12 @@ impl GroundTruth {
         })
     }
 }
+
+/// The fastest camera rate a sensor file may give, Hz.
+pub const MAX_RATE_HZ: f64 = 1000.0;
+
+/// The farthest a camera may be mounted from the body origin, m.
+pub const MAX_MOUNT_OFFSET_M: f64 = 100.0;
 
 /// The largest CSV (image index, ground truth) of a dataset folder read: 256 MiB, some
 /// five million lines.

@@ -534,7 +534,7 @@ impl<I: Iterator<Item = FrameItem>> Iterator for TimeOrder<I> {
 /// The largest image side decoded, px: a camera file or mission camera allows at most 4096 px
 /// a side, so a larger image cannot match its camera, and it is refused from its header
 /// before any decoding (a small PNG can claim 20000 x 20000 px, 1.5 GB decoded).
-pub const MAX_IMAGE_SIDE_PX: u32 = 4096;
+pub const MAX_IMAGE_SIDE_PX: u32 = crate::perception::camera::MAX_CAMERA_SIDE_PX;
 
 /// The largest image file read, bytes (a 4096 x 4096 PNG of noise is about 17 MB).
 pub const MAX_IMAGE_FILE_BYTES: u64 = 64 << 20;
@@ -605,6 +605,16 @@ fn read_image_file(path: &Path) -> Result<Vec<u8>, (SkipReason, String)> {
     std::fs::read(path).map_err(missing)
 }
 
+/// Reads a PNG or JPEG file as grey, with the limits every frame has: a file over
+/// [`MAX_IMAGE_FILE_BYTES`] is not read, and an image whose header says more than
+/// [`MAX_IMAGE_SIDE_PX`] a side is not decoded.
+///
+/// # Errors
+/// The reason and what exactly went wrong.
+pub fn read_image(path: &Path) -> Result<GrayImage, (SkipReason, String)> {
+    read_image_file(path).and_then(|b| decode_encoded(&b))
+}
+
 impl RawFrame {
     /// Decodes the image to grey.
     ///
@@ -612,7 +622,7 @@ impl RawFrame {
     /// A [`Skip`] naming the frame and why: missing file, corrupt data, unknown encoding.
     pub fn decode(self) -> Result<Frame, Skip> {
         let result = match self.payload {
-            Payload::File(ref path) => read_image_file(path).and_then(|b| decode_encoded(&b)),
+            Payload::File(ref path) => read_image(path),
             Payload::Encoded(ref bytes) => decode_encoded(bytes),
             Payload::Raw(ref raw) => raw.to_gray(),
             Payload::Decoded(ref img) => Ok(img.clone()),
@@ -668,7 +678,7 @@ pub(crate) fn read_yaml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T
     let value: T = serde_yaml::from_str(&text).map_err(|e| DatasetError::Yaml {
         file: path.to_path_buf(),
         location: e.location().map(|l| (l.line(), l.column())),
-        message: e.to_string(),
+        message: crate::config::shortened(&e.to_string()),
     })?;
     let tree: serde_yaml::Value = serde_yaml::from_str(&text).unwrap_or_default();
     match crate::config::non_finite_in(&tree) {

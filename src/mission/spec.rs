@@ -1086,6 +1086,10 @@ impl Validate for MissionSpec {
             1.0,
             86_400.0,
         )?;
+        self.camera.validate().map_err(|e| e.within("camera"))?;
+        self.perception
+            .validate()
+            .map_err(|e| e.within("perception"))?;
         self.failsafe.validate().map_err(|e| e.within("failsafe"))?;
         self.tuning.validate().map_err(|e| e.within("tuning"))?;
         for (i, f) in self.faults.iter().enumerate() {

@@ -13,7 +13,7 @@
 //! the depth, which the tag pose ([`super::pose`]) supplies.
 
 use super::apriltag::AprilTagIntrinsics;
-use crate::config::{check_positive, parse_yaml, ConfigError, RangeError, Validate};
+use crate::config::{check_positive, check_range, parse_yaml, ConfigError, RangeError, Validate};
 use nalgebra::{Matrix3, Point2, Vector3};
 use opencv::core::{Mat, Point2d, TermCriteria, TermCriteria_Type, Vector};
 use serde::{Deserialize, Serialize};
@@ -138,24 +138,31 @@ pub struct CameraModel {
     pub distortion: Distortion,
 }
 
+/// The largest image side of any camera, px.
+pub const MAX_CAMERA_SIDE_PX: u32 = 4096;
+
+/// The largest focal length, px (a 4096 px sensor behind a 0.2 degree field of view).
+pub const MAX_FOCAL_PX: f64 = 1e6;
+
+/// The largest distortion coefficient magnitude.
+pub const MAX_DISTORTION: f64 = 1e3;
+
 impl Validate for CameraModel {
     fn validate(&self) -> Result<(), RangeError> {
-        check_positive("width", f64::from(self.width))?;
-        check_positive("height", f64::from(self.height))?;
-        check_positive("fx", self.fx)?;
-        check_positive("fy", self.fy)?;
-        for (name, v) in [("cx", self.cx), ("cy", self.cy)] {
-            if !v.is_finite() {
-                return Err(RangeError::new(name, v, "a finite number"));
-            }
-        }
+        let side = f64::from(MAX_CAMERA_SIDE_PX);
+        check_range("width", f64::from(self.width), 1.0, side)?;
+        check_range("height", f64::from(self.height), 1.0, side)?;
+        check_range("fx", self.fx, f64::MIN_POSITIVE, MAX_FOCAL_PX)?;
+        check_range("fy", self.fy, f64::MIN_POSITIVE, MAX_FOCAL_PX)?;
+        // The principal point lies in the image.
+        check_range("cx", self.cx, 0.0, f64::from(self.width))?;
+        check_range("cy", self.cy, 0.0, f64::from(self.height))?;
         for (name, v) in ["k1", "k2", "p1", "p2", "k3"]
             .into_iter()
             .zip(self.distortion.as_array())
         {
-            if !v.is_finite() {
-                return Err(RangeError::new(name, v, "a finite number").within("distortion"));
-            }
+            check_range(name, v, -MAX_DISTORTION, MAX_DISTORTION)
+                .map_err(|e| e.within("distortion"))?;
         }
         Ok(())
     }

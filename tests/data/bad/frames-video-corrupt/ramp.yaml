@@ -28,10 +28,10 @@ sensor:
   - 0.0
   distortion_model: radial-tangential
   intrinsics:
-  - 500.0
-  - 500.0
-  - 319.5
-  - 239.5
+  - 50.0
+  - 50.0
+  - 31.5
+  - 23.5
   rate_hz: 7.5
   resolution:
   - 64

@@ -1,0 +1,6 @@
+name: wait-a-little
+camera: {width_px: 100000}
+start: {position_m: [3.0, 3.0]}
+steps:
+  - name: hold
+    wait: {duration_s: 0.2}
