@@ -398,7 +398,7 @@ pub struct CampaignOutcome {
 
 /// Checks the options a run is given beside its campaign file, before any work: the trial
 /// count as the file's own is checked, and the worker count against the machine.
-fn check_options(options: &RunOptions, trials: u64) -> Result<(), EvalError> {
+fn check_options(options: &RunOptions, trials: u64, points: u64) -> Result<(), EvalError> {
     if !(1..=MAX_TRIALS).contains(&trials) {
         return Err(EvalError::Options(RangeError::new(
             "--trials",
@@ -406,6 +406,8 @@ fn check_options(options: &RunOptions, trials: u64) -> Result<(), EvalError> {
             format!("1 to {MAX_TRIALS} trials per point, as the campaign file's `trials`"),
         )));
     }
+    crate::eval::spec::check_total(points, trials)
+        .map_err(|e| EvalError::Options(RangeError::new("--trials", trials, e.expected.clone())))?;
     worker_count("--jobs", options.jobs, usize::MAX)
         .map(|_| ())
         .map_err(EvalError::Options)
@@ -476,7 +478,7 @@ pub fn run_campaign(
     progress: &(dyn Fn(&CampaignProgress) + Sync),
 ) -> Result<CampaignOutcome, EvalError> {
     let trials = options.trials.unwrap_or(campaign.spec.trials);
-    check_options(options, trials)?;
+    check_options(options, trials, campaign.spec.sweep_point_count())?;
     let lock = OutputLock::acquire(out_dir)?;
     let points = campaign.sweep_points();
     let meta = Meta {
@@ -667,6 +669,25 @@ fn merge_metas<'a>(
     dirs: &'a [PathBuf],
     out_dir: &Path,
 ) -> Result<Vec<(&'a PathBuf, Meta)>, EvalError> {
+    let refuse = |message: &str| {
+        Err(EvalError::Mismatch {
+            dir: out_dir.to_path_buf(),
+            message: message.into(),
+        })
+    };
+    let same = |d: &PathBuf| match (d.canonicalize(), out_dir.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => d == out_dir,
+    };
+    if dirs.iter().any(same) {
+        return refuse("is one of the outputs being merged: merge into a new --out");
+    }
+    if out_dir.join(TRIALS_FILE).exists() || out_dir.join(META_FILE).exists() {
+        return refuse(
+            "already holds campaign results (trials.jsonl or meta.json), which a merge would \
+             replace: merge into a new --out",
+        );
+    }
     let mut metas = Vec::new();
     for d in dirs {
         OutputLock::check_free(d)?;

@@ -215,8 +215,11 @@ pub struct CampaignSpec {
     pub sweep: Vec<SweepSpec>,
 }
 
-/// Most trials per point a campaign may ask for.
+/// Most trials per point a campaign may ask for, and most in all.
 pub const MAX_TRIALS: u64 = 10_000_000;
+
+/// Most sweep points a campaign may have.
+pub const MAX_SWEEP_POINTS: u64 = 10_000;
 
 impl Validate for CampaignSpec {
     fn validate(&self) -> Result<(), RangeError> {
@@ -268,8 +271,41 @@ impl Validate for CampaignSpec {
             }
             seen.push(path);
         }
-        Ok(())
+        check_total(self.sweep_point_count(), self.trials)
     }
+}
+
+impl CampaignSpec {
+    /// The number of sweep points: the product of the sweeps' value counts (1 without a
+    /// sweep), saturating.
+    pub fn sweep_point_count(&self) -> u64 {
+        self.sweep
+            .iter()
+            .fold(1u64, |n, s| n.saturating_mul(s.values.len() as u64))
+    }
+}
+
+/// Checks a campaign's size: at most [`MAX_SWEEP_POINTS`] sweep points and
+/// [`MAX_TRIALS`] trials in all (every trial is listed before any runs).
+///
+/// # Errors
+/// A [`RangeError`] at `sweep` or `trials`.
+pub fn check_total(points: u64, trials: u64) -> Result<(), RangeError> {
+    if points > MAX_SWEEP_POINTS {
+        return Err(RangeError::new(
+            "sweep",
+            format!("{points} points"),
+            format!("at most {MAX_SWEEP_POINTS} sweep points (the product of the value counts)"),
+        ));
+    }
+    if points.saturating_mul(trials) > MAX_TRIALS {
+        return Err(RangeError::new(
+            "trials",
+            format!("{trials} per point at {points} points"),
+            format!("at most {MAX_TRIALS} trials in all; run fewer per point or shard the sweep"),
+        ));
+    }
+    Ok(())
 }
 
 impl ParameterSpec {

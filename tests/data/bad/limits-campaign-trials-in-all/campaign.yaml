@@ -1,0 +1,10 @@
+name: tiny
+mission: mission.yaml
+trials: 3
+seed: 1
+parameters:
+  - path: start_x_m
+    uniform: {low: 2.9, high: 3.1}
+sweep:
+  - path: start_y_m
+    values: [2.9, 3.1]
