@@ -181,6 +181,8 @@ impl VideoFrames {
                     self.next_index
                 }
             }
+            // The first frame read: its index from its time (frames before it did not decode).
+            (Some(now), None) => self.next_index.max((now / self.period_s).round() as usize),
             _ => self.next_index,
         }
     }
