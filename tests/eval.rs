@@ -622,3 +622,55 @@ fn an_edited_vehicle_file_blocks_resume() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("run into a fresh --out"), "{err}");
 }
+
+/// Shards of a swept campaign resumed with more trials per point keep the trials they ran
+/// (trials are numbered index first): each shard's file holds only its own trials, and the
+/// merge of the extended shards covers every trial once, as one unsharded run of the same
+/// size does (before, the numbering moved with the trial count, so resumed shards ran each
+/// other's trials).
+#[test]
+fn resumed_shards_of_a_sweep_keep_their_trials_and_merge_whole() {
+    use quadboat::eval::runner::Shard;
+    let tmp = tempfile::tempdir().unwrap();
+    let shards: Vec<PathBuf> = (0..2).map(|k| tmp.path().join(format!("s{k}"))).collect();
+    for (k, d) in shards.iter().enumerate() {
+        let shard = format!("{k}/2");
+        ok(&eval(
+            d,
+            &["--shard", &shard, "--trials", "2", "--jobs", "1"],
+        ));
+        ok(&eval(
+            d,
+            &[
+                "--shard", &shard, "--trials", "3", "--resume", "--jobs", "1",
+            ],
+        ));
+    }
+    let whole = tmp.path().join("whole");
+    ok(&eval(&whole, &["--trials", "3", "--jobs", "1"]));
+    let points = read_trials(&whole.join(TRIALS_FILE), false)
+        .unwrap()
+        .iter()
+        .map(|r| r.point)
+        .max()
+        .unwrap()
+        + 1;
+    assert!(points > 1, "the short campaign sweeps");
+    for (k, d) in shards.iter().enumerate() {
+        let shard = Shard {
+            index: k as u64,
+            count: 2,
+        };
+        for r in read_trials(&d.join(TRIALS_FILE), false).unwrap() {
+            assert!(
+                shard.runs(r.point, r.index, points),
+                "shard {k} holds trial {} of point {}",
+                r.index,
+                r.point
+            );
+        }
+    }
+    let merged = tmp.path().join("merged");
+    ok(&merge(&[&shards[0], &shards[1]], &merged, &[]));
+    assert_eq!(results(&merged), results(&whole));
+}

@@ -37,13 +37,22 @@ pub const META_FILE: &str = "meta.json";
 pub use crate::eval::record::{StepOutcome, TrialMetrics, TrialRecord, TrialStep};
 
 /// `--shard K/N`: this process runs the trials whose running number is `K` modulo `N`
-/// (`K` counts from 0, as Slurm's `--array=0-(N-1)` does).
+/// (`K` counts from 0, as Slurm's `--array=0-(N-1)` does). Trials are numbered trial index
+/// first, sweep point second ([`Shard::runs`]), so a resume with more trials per point keeps
+/// every trial in the shard that ran it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Shard {
     /// This shard, `0..count`.
     pub index: u64,
     /// Number of shards.
     pub count: u64,
+}
+
+impl Shard {
+    /// Whether this shard runs trial `index` of sweep point `point` of `points`.
+    pub fn runs(&self, point: usize, index: u64, points: usize) -> bool {
+        (index * points as u64 + point as u64) % self.count == self.index
+    }
 }
 
 impl FromStr for Shard {
@@ -496,9 +505,11 @@ pub fn run_campaign(
 
     let all: Vec<TrialId> = (0..points.len())
         .flat_map(|point| (0..trials).map(move |index| TrialId { point, index }))
-        .enumerate()
-        .filter(|(k, _)| options.shard.is_none_or(|s| *k as u64 % s.count == s.index))
-        .map(|(_, id)| id)
+        .filter(|id| {
+            options
+                .shard
+                .is_none_or(|s| s.runs(id.point, id.index, points.len()))
+        })
         .collect();
     let planned: BTreeSet<TrialId> = all.iter().copied().collect();
     // A record outside this plan (an edited file) is kept in the file but not counted here.
@@ -633,7 +644,7 @@ pub fn merge_outputs(
         });
     }
     let missing_shards = missing_shards(&metas)?;
-    let records = merge_records(dirs, &first)?;
+    let records = merge_records(&metas, &first)?;
     let partial = coverage(&first, records.len(), missing_shards, partial, out_dir)?;
     let lock = OutputLock::acquire(out_dir)?;
     write_meta(
@@ -725,22 +736,35 @@ fn merge_metas<'a>(
 ///
 /// # Errors
 /// [`EvalError::BadFile`] naming the file with a record outside the campaign; read errors.
-fn merge_records(dirs: &[PathBuf], meta: &Meta) -> Result<Vec<TrialRecord>, EvalError> {
+fn merge_records(metas: &[(&PathBuf, Meta)], meta: &Meta) -> Result<Vec<TrialRecord>, EvalError> {
     let mut records = Vec::new();
-    for d in dirs {
+    for (d, own) in metas {
         let path = d.join(TRIALS_FILE);
         let read = read_trials(&path, false)?;
-        if let Some(r) = read
+        let foreign = |r: &TrialRecord| {
+            if r.point >= meta.points || r.index >= meta.trials {
+                return Some(format!(
+                    "outside the campaign's {} points of {} trials",
+                    meta.points, meta.trials
+                ));
+            }
+            own.shard
+                .filter(|s| !s.runs(r.point, r.index, meta.points))
+                .map(|s| format!("which shard {s} does not run"))
+        };
+        if let Some((k, r, why)) = read
             .iter()
-            .find(|r| r.point >= meta.points || r.index >= meta.trials)
+            .enumerate()
+            .find_map(|(k, r)| foreign(r).map(|why| (k, r, why)))
         {
             return Err(EvalError::BadFile {
                 path,
-                line: 0,
+                // One record a line.
+                line: k + 1,
                 message: format!(
-                    "a record of trial {} of point {}, outside the campaign's {} points of {} \
-                     trials: this file was edited or comes from another campaign",
-                    r.index, r.point, meta.points, meta.trials
+                    "a record of trial {} of point {}, {why}: this file was edited or comes \
+                     from another campaign",
+                    r.index, r.point
                 ),
             });
         }
