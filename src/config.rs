@@ -731,6 +731,27 @@ mod tests {
         ));
     }
 
+    /// Lengths and angles are bounded by their key's unit, down nested lists; other numbers
+    /// are not, and the bound is found at its path.
+    #[test]
+    fn lengths_and_angles_are_bounded_by_their_units() {
+        let find = |text: &str| first_out_of_bounds(&serde_yaml::from_str(text).unwrap());
+        let far = "steps:\n- track: {points_m: [[1, 1], [1.0e5, 2], [100001, 0]]}\n";
+        let (path, x, expected) = find(far).unwrap();
+        assert_eq!(
+            (path.as_str(), x),
+            ("steps[0].track.points_m[2][0]", 100_001.0)
+        );
+        assert!(expected.contains("100 km"), "{expected}");
+        let (path, _, expected) = find("start: {yaw_deg: -36001}\n").unwrap();
+        assert_eq!(path, "start.yaw_deg");
+        assert!(expected.contains("100 turns"), "{expected}");
+        assert_eq!(find("seed: 1e300\nlimits: {max_duration_s: 1e300}\n"), None);
+        assert_eq!(find("a_m: 99999\nb_deg: 36000\n"), None);
+        let err = non_finite_in(&serde_yaml::from_str("x_m: 1e300\n").unwrap()).unwrap();
+        assert_eq!(err.value, "1e300");
+    }
+
     #[test]
     fn byte_sizes_read_in_their_largest_whole_unit() {
         assert_eq!(byte_size(16 << 20), "16 MiB");
