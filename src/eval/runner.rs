@@ -313,53 +313,83 @@ fn run_trial(
     })
 }
 
-/// Reads `trials.jsonl`. A last line without its newline is a write cut short by a kill and
-/// is dropped (and cut from the file when `repair`); any other bad line is an error.
+/// The longest line `trials.jsonl` may have: a record of a mission of 100,000 steps is
+/// about 10 MB.
+pub const MAX_RECORD_LINE_BYTES: u64 = 64 << 20;
+
+/// Reads `trials.jsonl`, a line at a time (at most [`MAX_RECORD_LINE_BYTES`] each). A last line
+/// without its newline is a write cut short by a kill and is dropped (and cut from the file
+/// when `repair`); any other bad line is an error.
 ///
 /// # Errors
 /// [`EvalError::BadFile`] with the line, or [`EvalError::Io`].
 pub fn read_trials(path: &Path, repair: bool) -> Result<Vec<TrialRecord>, EvalError> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
+    use std::io::{BufRead, Read};
+    let file = match std::fs::File::open(path) {
+        Ok(f) => f,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
         Err(e) => return Err(io_err(path)(e)),
     };
+    let bad = |line: usize, message: String| EvalError::BadFile {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let mut reader = std::io::BufReader::new(file);
     let mut records = Vec::new();
-    let mut good_bytes = 0;
-    let complete = text.ends_with('\n');
-    let lines: Vec<&str> = text.split_inclusive('\n').collect();
-    for (k, line) in lines.iter().enumerate() {
-        // Only the last line can be cut off, and only when the file lacks its final newline.
-        let whole = complete || k + 1 < lines.len();
-        if line.trim().is_empty() {
-            good_bytes += line.len();
+    let mut good_bytes = 0u64;
+    let mut total_bytes = 0u64;
+    let mut line = Vec::new();
+    for k in 1.. {
+        line.clear();
+        let n = (&mut reader)
+            .take(MAX_RECORD_LINE_BYTES + 1)
+            .read_until(b'\n', &mut line)
+            .map_err(io_err(path))? as u64;
+        if n == 0 {
+            break;
+        }
+        total_bytes += n;
+        let whole = line.ends_with(b"\n");
+        if !whole && n > MAX_RECORD_LINE_BYTES {
+            return Err(bad(
+                k,
+                format!(
+                    "longer than the {} a trial record may be: not a trial record; run the \
+                     campaign into a fresh --out",
+                    crate::config::byte_size(MAX_RECORD_LINE_BYTES)
+                ),
+            ));
+        }
+        if line.iter().all(u8::is_ascii_whitespace) {
+            good_bytes += n;
             continue;
         }
-        match serde_json::from_str::<TrialRecord>(line) {
+        match serde_json::from_slice::<TrialRecord>(&line) {
             Ok(r) if whole => {
                 records.push(r);
-                good_bytes += line.len();
+                good_bytes += n;
             }
             Err(e) if whole => {
-                return Err(EvalError::BadFile {
-                    path: path.to_path_buf(),
-                    line: k + 1,
-                    message: format!(
+                return Err(bad(
+                    k,
+                    format!(
                         "not a trial record ({e}); remove the line, or run the campaign into a \
                          fresh --out"
                     ),
-                })
+                ))
             }
-            // The cut-off last line: dropped, its trial runs again.
+            // The cut-off last line (no newline, so the end of the file): dropped, its trial
+            // runs again.
             _ => {}
         }
     }
-    if repair && good_bytes < text.len() {
+    if repair && good_bytes < total_bytes {
         let file = std::fs::OpenOptions::new()
             .write(true)
             .open(path)
             .map_err(io_err(path))?;
-        file.set_len(good_bytes as u64).map_err(io_err(path))?;
+        file.set_len(good_bytes).map_err(io_err(path))?;
     }
     Ok(records)
 }
@@ -855,6 +885,28 @@ fn missing_shards(metas: &[(&PathBuf, Meta)]) -> Result<Vec<String>, EvalError> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A trials file of 100 MiB of zero bytes (sparse) is refused at its first line once
+    /// 64 MiB are read, not read whole; a cut-off last line is dropped as before.
+    #[test]
+    fn a_line_longer_than_any_record_is_refused_without_reading_the_file_whole() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(TRIALS_FILE);
+        std::fs::File::create(&path)
+            .unwrap()
+            .set_len(100 << 20)
+            .unwrap();
+        match read_trials(&path, false) {
+            Err(EvalError::BadFile { line, message, .. }) => {
+                assert_eq!(line, 1);
+                assert!(message.contains("longer than the 64 MiB"), "{message}");
+            }
+            other => panic!("{other:?}"),
+        }
+        std::fs::write(&path, "\n\n{\"cut\": ").unwrap();
+        assert!(read_trials(&path, true).unwrap().is_empty());
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "\n\n");
+    }
 
     #[test]
     fn shards_parse_and_reject_bad_forms() {
