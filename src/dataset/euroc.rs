@@ -507,10 +507,12 @@ fn inside_data_dir(name: &str, place: &str) -> Result<(), Skip> {
 pub fn open(dir: &Path) -> Result<super::Dataset, DatasetError> {
     let spec_path = dir.join("dataset.yaml");
     let spec: DatasetSpec = read_yaml(&spec_path)?;
-    spec.check(&spec_path)?;
+    spec.check(&spec_path).map_err(DatasetError::located)?;
     let sensor_path = dir.join("cam0/sensor.yaml");
     let sensor: SensorYaml = read_yaml(&sensor_path)?;
-    let (camera, mount) = sensor.to_camera(&sensor_path)?;
+    let (camera, mount) = sensor
+        .to_camera(&sensor_path)
+        .map_err(DatasetError::located)?;
     let truth = GroundTruth::read(dir)?;
     let index = read_index(dir)?;
     let bad_truth = truth.bad.clone();

@@ -251,7 +251,10 @@ fn camera_of(
         return Ok(camera);
     }
     match &side.sensor {
-        Some(s) => Ok(s.to_camera(&SidecarYaml::path_for(path))?.0),
+        Some(s) => Ok(s
+            .to_camera(&SidecarYaml::path_for(path))
+            .map_err(DatasetError::located)?
+            .0),
         None => Err(DatasetError::Invalid {
             file: SidecarYaml::path_for(path),
             field: "sensor".into(),

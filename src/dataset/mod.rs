@@ -187,7 +187,7 @@ impl SidecarYaml {
             });
         }
         let side: Self = read_yaml(&path)?;
-        side.spec().check(&path)?;
+        side.spec().check(&path).map_err(DatasetError::located)?;
         Ok(side)
     }
 
@@ -404,6 +404,36 @@ pub enum DatasetError {
         /// Which streams there are, and how to choose one.
         message: String,
     },
+}
+
+impl DatasetError {
+    /// An [`DatasetError::Invalid`] of a YAML file given the line and column of its field,
+    /// when the field is written there (read again from the file); any other error as it is.
+    pub fn located(self) -> Self {
+        let Self::Invalid {
+            file,
+            field,
+            message,
+        } = self
+        else {
+            return self;
+        };
+        let found = crate::config::read_text(&file)
+            .ok()
+            .and_then(|text| crate::config::locate_field(&text, &field));
+        match found {
+            Some(location) => Self::Yaml {
+                file,
+                location: Some(location),
+                message: format!("field `{field}`: {message}"),
+            },
+            None => Self::Invalid {
+                file,
+                field,
+                message,
+            },
+        }
+    }
 }
 
 /// A dataset opened for reading: what it looks at and its frames.

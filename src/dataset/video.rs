@@ -35,7 +35,9 @@ pub fn open(path: &Path, options: &OpenOptions) -> Result<Dataset, DatasetError>
         message: "a video needs the camera: add `sensor` with the fields of cam0/sensor.yaml"
             .into(),
     })?;
-    let (camera, mount) = sensor.to_camera(&side_path)?;
+    let (camera, mount) = sensor
+        .to_camera(&side_path)
+        .map_err(DatasetError::located)?;
     let name = path.to_string_lossy().into_owned();
     let cannot_open = |detail: String| DatasetError::Io {
         file: path.to_path_buf(),

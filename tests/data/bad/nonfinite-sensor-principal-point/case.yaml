@@ -3,4 +3,4 @@ what: >-
 class: non-finite
 args: [replay, ds, --out, out, --quiet]
 exit: 2
-stderr: ["sensor.yaml", "cx", "[0, 64]"]
+stderr: ["ds/cam0/sensor.yaml:28:1: field `intrinsics`", "`cx` = 1000000000", "[0, 64]"]
