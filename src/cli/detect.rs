@@ -95,9 +95,8 @@ impl DetectArgs {
             None => None,
         };
         if let Some(s) = self.tag_size {
-            if !(s.is_finite() && s > 0.0) {
-                anyhow::bail!("--tag-size {s}: expected a size in metres > 0");
-            }
+            // As a mission's tags: from 5 mm to 5 m.
+            quadboat::config::check_range("--tag-size", s, 0.005, 5.0)?;
         }
         let mount = CameraMount::default();
         let ambiguity = AmbiguitySettings::default();

@@ -149,6 +149,15 @@ impl Validate for LegGeometry {
                 "0 or pi (3.141592653589793): only these keep the leg in one plane",
             ));
         }
+        // Each angle in range first: the end link's direction below depends on them.
+        for (name, v) in [
+            ("theta3_rad", self.theta3_rad),
+            ("theta5_rad", self.theta5_rad),
+            ("theta1p_rad", self.theta1p_rad),
+            ("theta4p_rad", self.theta4p_rad),
+        ] {
+            check_range(name, v, -2.0 * PI, 2.0 * PI)?;
+        }
         // The 200 mm end link must point away from the HEE axis (cosine of its direction in
         // the leg plane positive): a theta_5 meant for the other alpha_3 reading points it
         // back inside (module docs of `control::kinematics`).
@@ -162,14 +171,6 @@ impl Validate for LegGeometry {
                     self.alpha3_rad
                 ),
             ));
-        }
-        for (name, v) in [
-            ("theta3_rad", self.theta3_rad),
-            ("theta5_rad", self.theta5_rad),
-            ("theta1p_rad", self.theta1p_rad),
-            ("theta4p_rad", self.theta4p_rad),
-        ] {
-            check_range(name, v, -2.0 * PI, 2.0 * PI)?;
         }
         Ok(())
     }

@@ -1,0 +1,2 @@
+leg:
+  theta3_rad: 100
