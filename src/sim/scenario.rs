@@ -115,7 +115,50 @@ impl SimMission {
     pub fn parse(text: &str, path: &Path) -> Result<Self, ConfigError> {
         let mission = MissionSpec::parse(text, path)?;
         let scenario = crate::config::parse_yaml(text, path)?;
-        Ok(Self { mission, scenario })
+        let file = Self { mission, scenario };
+        file.check_in_pool().map_err(|error| {
+            let found = crate::config::locate_field(text, &error.field);
+            ConfigError::Range {
+                file: path.to_path_buf(),
+                line: found.map(|(l, _)| l),
+                column: found.map(|(_, c)| c),
+                error: Box::new(error),
+            }
+        })?;
+        Ok(file)
+    }
+
+    /// In a pool, the start and every target lie inside its walls (a start outside passed
+    /// `check` and failed the run at once).
+    ///
+    /// # Errors
+    /// A [`RangeError`] at the position outside.
+    pub fn check_in_pool(&self) -> Result<(), RangeError> {
+        let Boundary::Pool { size_x_m, size_y_m } = self.scenario.world.boundary else {
+            return Ok(());
+        };
+        let inside =
+            |p: &[f64; 2]| (0.0..=size_x_m).contains(&p[0]) && (0.0..=size_y_m).contains(&p[1]);
+        let expected =
+            format!("a point inside the pool: x in [0, {size_x_m}], y in [0, {size_y_m}] m");
+        let start = &self.mission.start.position_m;
+        if !inside(start) {
+            return Err(RangeError::new(
+                "start.position_m",
+                format!("[{}, {}]", start[0], start[1]),
+                expected,
+            ));
+        }
+        for (i, t) in self.mission.world.targets.iter().enumerate() {
+            if !inside(&t.position_m) {
+                return Err(RangeError::new(
+                    format!("world.targets[{i}].position_m"),
+                    format!("[{}, {}]", t.position_m[0], t.position_m[1]),
+                    expected,
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Reads a mission document (a YAML tree) both ways and checks both.
@@ -133,10 +176,12 @@ impl SimMission {
             spec.validate().map_err(|e| e.to_string())?;
             Ok(spec)
         }
-        Ok(Self {
+        let file = Self {
             mission: read(value)?,
             scenario: read(value)?,
-        })
+        };
+        file.check_in_pool().map_err(|e| e.to_string())?;
+        Ok(file)
     }
 }
 
