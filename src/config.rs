@@ -461,16 +461,22 @@ pub fn parse_yaml<T: DeserializeOwned + Validate>(
         }
     })?;
     let checked = non_finite_error(text).map_or_else(|| value.validate(), Err);
-    checked.map_err(|error| {
+    checked.map_err(|error| ConfigError::range_in(text, origin, error))?;
+    Ok(value)
+}
+
+impl ConfigError {
+    /// A [`ConfigError::Range`] of `error`, at its field's line and column in `text` (read
+    /// from `origin`).
+    pub fn range_in(text: &str, origin: &Path, error: RangeError) -> Self {
         let found = locate_field(text, &error.field);
-        ConfigError::Range {
+        Self::Range {
             file: origin.to_path_buf(),
             line: found.map(|(l, _)| l),
             column: found.map(|(_, c)| c),
             error: Box::new(error),
         }
-    })?;
-    Ok(value)
+    }
 }
 
 /// The first number of a YAML tree that is not finite (`.nan`, `.inf`; a literal too large

@@ -116,15 +116,8 @@ impl SimMission {
         let mission = MissionSpec::parse(text, path)?;
         let scenario = crate::config::parse_yaml(text, path)?;
         let file = Self { mission, scenario };
-        file.check_in_pool().map_err(|error| {
-            let found = crate::config::locate_field(text, &error.field);
-            ConfigError::Range {
-                file: path.to_path_buf(),
-                line: found.map(|(l, _)| l),
-                column: found.map(|(_, c)| c),
-                error: Box::new(error),
-            }
-        })?;
+        file.check_in_pool()
+            .map_err(|error| ConfigError::range_in(text, path, error))?;
         Ok(file)
     }
 
