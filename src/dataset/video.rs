@@ -109,25 +109,20 @@ struct VideoFrames {
 }
 
 impl VideoFrames {
-    /// The time stamp of presentation time `pts_s`.
-    fn stamp(&self, pts_s: f64) -> u64 {
-        stamp(self.start_ns, pts_s)
-    }
-
     /// Queues a skip for each frame from `self.next_index` up to (not including) `end`.
     fn queue_missing(&mut self, end: usize, detail: &str) {
         let first = self.next_index;
         if end <= first {
             return;
         }
-        let (last_pts_s, start_ns, period_s) = (self.last_pts_s, self.start_ns, self.period_s);
-        let at = |index: usize| {
-            last_pts_s.map(|p| stamp(start_ns, p + (index + 1 - first) as f64 * period_s))
-        };
+        let (start_ns, period_s) = (self.start_ns, self.period_s);
+        // Counted on from the last frame read, or from presentation time zero before any.
+        let last_pts_s = self.last_pts_s.unwrap_or((first as f64 - 1.0) * period_s);
+        let at = |index: usize| stamp(start_ns, last_pts_s + (index + 1 - first) as f64 * period_s);
         if end - first > MAX_LISTED_GAP {
             self.pending.push_back(FrameItem::Skip(Skip {
                 index: Some(first),
-                timestamp_ns: at(first),
+                timestamp_ns: Some(at(first)),
                 place: format!("video frames {first} to {}", end - 1),
                 reason: SkipReason::CorruptImage,
                 detail: format!("{} frames: {detail}", end - first),
@@ -136,7 +131,7 @@ impl VideoFrames {
             for index in first..end {
                 self.pending.push_back(FrameItem::Skip(Skip {
                     index: Some(index),
-                    timestamp_ns: at(index),
+                    timestamp_ns: Some(at(index)),
                     place: format!("video frame {index}"),
                     reason: SkipReason::CorruptImage,
                     detail: detail.to_string(),
@@ -245,9 +240,12 @@ impl Iterator for VideoFrames {
              skips over it)",
         );
         let timestamp_ns = match pts_s {
-            Some(p) if self.last_pts_s.is_none_or(|last| p > last) => self.stamp(p),
+            Some(p) if self.last_pts_s.is_none_or(|last| p > last) => stamp(self.start_ns, p),
             // No presentation time: one period after the last frame's.
-            _ => self.stamp(self.last_pts_s.map_or(0.0, |l| l + self.period_s)),
+            _ => stamp(
+                self.start_ns,
+                self.last_pts_s.map_or(0.0, |l| l + self.period_s),
+            ),
         };
         self.last_pts_s = Some((timestamp_ns - self.start_ns) as f64 / 1e9);
         self.next_index = index + 1;
