@@ -580,7 +580,7 @@ fn out_of_bounds_under(
 
 /// The range error of the first number of a YAML document that is not finite, or is beyond
 /// the bound of its unit ([`first_out_of_bounds`]), if any.
-pub fn non_finite_in(value: &serde_yaml::Value) -> Option<RangeError> {
+pub fn number_error_in(value: &serde_yaml::Value) -> Option<RangeError> {
     if let Some((path, x)) = first_non_finite(value) {
         return Some(RangeError::new(
             path,
@@ -593,7 +593,7 @@ pub fn non_finite_in(value: &serde_yaml::Value) -> Option<RangeError> {
 
 fn non_finite_error(text: &str) -> Option<RangeError> {
     let value: serde_yaml::Value = serde_yaml::from_str(text).ok()?;
-    non_finite_in(&value)
+    number_error_in(&value)
 }
 
 /// One meaningful line of block-style YAML, for [`locate_field`].
@@ -754,7 +754,7 @@ mod tests {
         assert!(expected.contains("100 turns"), "{expected}");
         assert_eq!(find("seed: 1e300\nlimits: {max_duration_s: 1e300}\n"), None);
         assert_eq!(find("a_m: 99999\nb_deg: 36000\n"), None);
-        let err = non_finite_in(&serde_yaml::from_str("x_m: 1e300\n").unwrap()).unwrap();
+        let err = number_error_in(&serde_yaml::from_str("x_m: 1e300\n").unwrap()).unwrap();
         assert_eq!(err.value, "1e300");
     }
 

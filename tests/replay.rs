@@ -202,12 +202,12 @@ fn venv_python() -> PathBuf {
     p
 }
 
-#[test]
-fn mcap_bag_from_an_independent_writer_replays_like_the_folder() {
-    let tmp = tempfile::tempdir().unwrap();
-    let folder = tmp.path().join("folder");
-    png_copy("indoor-approach", &folder, 8);
-    let bag = tmp.path().join("frames.mcap");
+/// The first `n` frames of the indoor dataset as a PNG folder `dir/folder` and as a bag
+/// `dir/frames.mcap` (with its sidecar) written by the independent Python MCAP writer.
+fn bag_of_frames(dir: &Path, n: usize) -> (PathBuf, PathBuf) {
+    let folder = dir.join("folder");
+    png_copy("indoor-approach", &folder, n);
+    let bag = dir.join("frames.mcap");
     let out = Command::new(venv_python())
         .arg(concat!(
             env!("CARGO_MANIFEST_DIR"),
@@ -222,6 +222,13 @@ fn mcap_bag_from_an_independent_writer_replays_like_the_folder() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    (folder, bag)
+}
+
+#[test]
+fn mcap_bag_from_an_independent_writer_replays_like_the_folder() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (folder, bag) = bag_of_frames(tmp.path(), 8);
     let settings = ReplaySettings::default();
     let (fs, folder_records) = run(open_dir(&folder), &settings);
     assert_eq!(fs.frames_read, 8);
@@ -693,6 +700,30 @@ fn replay_cli(input: &Path, out_dir: &Path, extra: &[&str]) -> (Output, serde_js
     (out, summary)
 }
 
+/// A bag over the size cap (sparse: nothing on disk) is refused from its size, unread.
+#[test]
+fn a_bag_over_the_size_cap_is_refused_unread() {
+    let tmp = tempfile::tempdir().unwrap();
+    let huge = tmp.path().join("huge.mcap");
+    std::fs::write(
+        tmp.path().join("huge.yaml"),
+        "tag_family: tag36h11\ntags: [{id: 0, size_m: 0.12}]\n",
+    )
+    .unwrap();
+    std::fs::File::create(&huge)
+        .unwrap()
+        .set_len(quadboat::dataset::mcap::MAX_BAG_FILE_BYTES + 1)
+        .unwrap();
+    let Err(e) = open(&huge, &OpenOptions::default()) else {
+        panic!("a bag over the cap opened")
+    };
+    let msg = e.to_string();
+    assert!(
+        msg.contains("huge.mcap") && msg.contains("larger than the 4 GiB a bag may be"),
+        "{msg}"
+    );
+}
+
 #[test]
 fn bad_bags_are_reported() {
     let tmp = tempfile::tempdir().unwrap();
@@ -717,22 +748,6 @@ fn bad_bags_are_reported() {
     let msg = e.to_string();
     assert!(
         msg.contains("notes.mcap") && msg.contains("not an MCAP file"),
-        "{msg}"
-    );
-
-    // A bag over the size cap (sparse: nothing on disk) is refused from its size, unread.
-    let huge = tmp.path().join("huge.mcap");
-    std::fs::write(tmp.path().join("huge.yaml"), &sidecar).unwrap();
-    std::fs::File::create(&huge)
-        .unwrap()
-        .set_len(quadboat::dataset::mcap::MAX_BAG_FILE_BYTES + 1)
-        .unwrap();
-    let Err(e) = open(&huge, &OpenOptions::default()) else {
-        panic!("a bag over the cap opened")
-    };
-    let msg = e.to_string();
-    assert!(
-        msg.contains("huge.mcap") && msg.contains("larger than the 4 GiB a bag may be"),
         "{msg}"
     );
 
@@ -1130,23 +1145,7 @@ fn a_bag_without_a_sidecar_takes_the_tag_from_the_options() {
     use quadboat::dataset::TagOption;
     use quadboat::perception::apriltag::TagFamily;
     let tmp = tempfile::tempdir().unwrap();
-    let folder = tmp.path().join("folder");
-    png_copy("indoor-approach", &folder, 4);
-    let bag = tmp.path().join("frames.mcap");
-    let out = Command::new(venv_python())
-        .arg(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/scripts/bag_from_dataset.py"
-        ))
-        .arg(&folder)
-        .arg(&bag)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let (_, bag) = bag_of_frames(tmp.path(), 4);
     let settings = ReplaySettings::default();
     let (_, with_sidecar) = run(open_topic(&bag, "/cam0/image_raw"), &settings);
     std::fs::remove_file(tmp.path().join("frames.yaml")).unwrap();

@@ -203,6 +203,25 @@ fn progress_line(p: &ReplayProgress, expected: Option<usize>) -> String {
 }
 
 impl ReplayArgs {
+    /// The tag `--family`, `--tag-size` and `--tag-id` name, when given (clap requires the
+    /// first two together).
+    ///
+    /// # Errors
+    /// An unknown family, or a size outside 5 mm to 5 m.
+    fn tag_option(&self) -> anyhow::Result<Option<TagOption>> {
+        let (Some(family), Some(size_m)) = (&self.family, self.tag_size) else {
+            return Ok(None);
+        };
+        quadboat::config::check_range("--tag-size", size_m, 0.005, 5.0)?;
+        Ok(Some(TagOption {
+            family: family
+                .parse()
+                .map_err(|e| anyhow::anyhow!("--family {family}: {e}"))?,
+            id: self.tag_id,
+            size_m,
+        }))
+    }
+
     /// Replays the dataset and writes the outputs.
     ///
     /// # Errors
@@ -223,22 +242,9 @@ impl ReplayArgs {
             Some(p) => Some(SimMission::load(p).context("--mission")?.mission),
             None => None,
         };
-        let tag = match (&self.family, self.tag_size) {
-            (Some(family), Some(size_m)) => Some(TagOption {
-                size_m: {
-                    quadboat::config::check_range("--tag-size", size_m, 0.005, 5.0)?;
-                    size_m
-                },
-                family: family
-                    .parse()
-                    .map_err(|e| anyhow::anyhow!("--family {family}: {e}"))?,
-                id: self.tag_id,
-            }),
-            _ => None,
-        };
         let options = OpenOptions {
             topic: self.topic.clone(),
-            tag,
+            tag: self.tag_option()?,
         };
         let dataset = match open(&self.dataset, &options) {
             Ok(d) => d,

@@ -1,13 +1,14 @@
 //! ROS 2 bags in MCAP: the frames of one `sensor_msgs/msg/Image` or
 //! `sensor_msgs/msg/CompressedImage` topic, with the camera from a `CameraInfo` topic.
 //!
-//! The bag (at most [`MAX_BAG_FILE_BYTES`]) is read into memory whole and scanned once to list its channels and find the first
-//! `CameraInfo`; the frames are then streamed from a reader thread (a bounded channel keeps
-//! few messages in flight). A frame's time is its header stamp, or the message's log time when
-//! the stamp is zero. The tags and the camera mount come from the sidecar `NAME.yaml`
-//! ([`super::SidecarYaml`]); without a `sensor` there the mount is the default looking-down
-//! one. A bag that breaks off part way gives the frames before the break and one [`Skip`] for
-//! the break.
+//! The bag (at most [`MAX_BAG_FILE_BYTES`]) is read into memory whole and scanned once to
+//! list its channels and find the first `CameraInfo`; the frames are then streamed from a
+//! reader thread (a bounded channel keeps few messages in flight). Records are read with their
+//! length bounded ([`MIN_RECORD_LIMIT_BYTES`]). A frame's time is its header stamp, or the
+//! message's log time when the stamp is zero. The tags and the camera mount come from the
+//! sidecar `NAME.yaml` ([`super::SidecarYaml`]); without a `sensor` there the mount is the
+//! default looking-down one. A bag that breaks off part way gives the frames before the break
+//! and one [`Skip`] for the break.
 
 use super::cdr::{decode_camera_info, decode_compressed, decode_image};
 use super::{
@@ -99,6 +100,36 @@ impl Iterator for Messages<'_> {
 /// The first bytes of every MCAP file (the MCAP specification's magic, version 0).
 const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
+/// The bytes of a bag: at most [`MAX_BAG_FILE_BYTES`], starting with the MCAP magic.
+///
+/// # Errors
+/// [`DatasetError::Io`] for an unreadable, too large or non-MCAP file.
+fn read_bag(path: &Path) -> Result<Vec<u8>, DatasetError> {
+    let io = |message: String| DatasetError::Io {
+        file: path.to_path_buf(),
+        message,
+    };
+    let bytes = read_capped(path, MAX_BAG_FILE_BYTES).map_err(|e| {
+        io(match e {
+            CappedReadError::Io(e) => format!("cannot read: {e}"),
+            CappedReadError::TooLarge { limit } => format!(
+                "larger than the {} a bag may be (it is read into memory whole); split it \
+                 with `ros2 bag convert` or replay its image topic from a shorter bag",
+                byte_size(limit)
+            ),
+        })
+    })?;
+    if !bytes.starts_with(MCAP_MAGIC) {
+        return Err(io(
+            "not an MCAP file: it does not start with the MCAP magic bytes \
+                       (\\x89MCAP0\\r\\n); record ROS 2 bags with the MCAP storage \
+                       (`ros2 bag record -s mcap`), or give a dataset folder or a video"
+                .into(),
+        ));
+    }
+    Ok(bytes)
+}
+
 fn is_image(schema: &str) -> bool {
     schema == IMAGE || schema == COMPRESSED
 }
@@ -111,26 +142,7 @@ fn is_image(schema: &str) -> bool {
 /// no camera intrinsics.
 pub fn open(path: &Path, options: &OpenOptions) -> Result<Dataset, DatasetError> {
     let side = SidecarYaml::load_or(path, options.tag.as_ref())?;
-    let bytes = read_capped(path, MAX_BAG_FILE_BYTES).map_err(|e| DatasetError::Io {
-        file: path.to_path_buf(),
-        message: match e {
-            CappedReadError::Io(e) => format!("cannot read: {e}"),
-            CappedReadError::TooLarge { limit } => format!(
-                "larger than the {} a bag may be (it is read into memory whole); split it \
-                 with `ros2 bag convert` or replay its image topic from a shorter bag",
-                byte_size(limit)
-            ),
-        },
-    })?;
-    if !bytes.starts_with(MCAP_MAGIC) {
-        return Err(DatasetError::Io {
-            file: path.to_path_buf(),
-            message: "not an MCAP file: it does not start with the MCAP magic bytes \
-                      (\\x89MCAP0\\r\\n); record ROS 2 bags with the MCAP storage \
-                      (`ros2 bag record -s mcap`), or give a dataset folder or a video"
-                .into(),
-        });
-    }
+    let bytes = read_bag(path)?;
     // First pass: channels, counts, the first CameraInfo of each topic.
     let mut topics: BTreeMap<String, TopicInfo> = BTreeMap::new();
     let mut infos: BTreeMap<String, Vec<u8>> = BTreeMap::new();

@@ -711,7 +711,7 @@ pub(crate) fn read_yaml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T
         message: crate::config::shortened(&e.to_string()),
     })?;
     let tree: serde_yaml::Value = serde_yaml::from_str(&text).unwrap_or_default();
-    match crate::config::non_finite_in(&tree) {
+    match crate::config::number_error_in(&tree) {
         Some(e) => Err(DatasetError::Yaml {
             file: path.to_path_buf(),
             location: crate::config::locate_field(&text, &e.field),

@@ -337,17 +337,7 @@ fn markdown(s: &CampaignSummary, plots: &[(&str, &str)]) -> String {
         s.mission, s.perception, s.seed
     );
     if let Some(p) = &s.partial {
-        let shards = if p.missing_shards.is_empty() {
-            String::new()
-        } else {
-            format!(" (shards {} not merged)", p.missing_shards.join(", "))
-        };
-        let _ = writeln!(
-            md,
-            "**Partial:** {} of the campaign's {} trials are missing{shards}; every figure \
-             below is of the trials present.\n",
-            p.missing_trials, p.of_trials
-        );
+        partial_note(&mut md, p);
     }
     let _ = writeln!(md, "## Overall\n");
     let _ = writeln!(
@@ -366,64 +356,9 @@ fn markdown(s: &CampaignSummary, plots: &[(&str, &str)]) -> String {
         ci(o.ci95)
     );
     if let Some(sweep) = &s.sweep {
-        let _ = writeln!(md, "## Per sweep point\n");
-        let head: String = sweep
-            .parameters
-            .iter()
-            .map(|p| format!("| `{p}` "))
-            .collect();
-        let _ = writeln!(
-            md,
-            "{head}| trials | successes | success rate | 95 % CI | mean time s | median s | p90 s |"
-        );
-        let _ = writeln!(
-            md,
-            "{}|---:|---:|---:|---:|---:|---:|---:|",
-            "|---:".repeat(sweep.parameters.len())
-        );
-        for p in &sweep.points {
-            let vals: String = sweep
-                .parameters
-                .iter()
-                .map(|k| {
-                    format!(
-                        "| {} ",
-                        p.values.get(k).map_or(String::new(), |v| v.to_string())
-                    )
-                })
-                .collect();
-            let [mean, median, p90] = times(p.stats.completion_time_s);
-            let _ = writeln!(
-                md,
-                "{vals}| {} | {} | {} | {} | {mean} | {median} | {p90} |",
-                p.stats.trials,
-                p.stats.successes,
-                pct(p.stats.success_rate),
-                ci(p.stats.ci95)
-            );
-        }
-        let _ = writeln!(md);
+        sweep_table(&mut md, sweep);
     }
-    let failed = o.trials - o.successes;
-    let _ = writeln!(md, "## Failure causes\n");
-    if o.failures.is_empty() {
-        let _ = writeln!(md, "No trial failed.\n");
-    } else {
-        let _ = writeln!(md, "| reason | trials | share of failures |");
-        let _ = writeln!(md, "|---|---:|---:|");
-        for (k, v) in &o.failures {
-            let _ = writeln!(
-                md,
-                "| {k} | {v} | {:.1} % |",
-                100.0 * *v as f64 / failed.max(1) as f64
-            );
-        }
-        let _ = writeln!(md, "\n| failed step | trials |\n|---|---:|");
-        for (k, v) in &o.failed_steps {
-            let _ = writeln!(md, "| {k} | {v} |");
-        }
-        let _ = writeln!(md);
-    }
+    failure_tables(&mut md, o);
     let _ = writeln!(md, "## Steps\n");
     let _ = writeln!(
         md,
@@ -445,6 +380,86 @@ fn markdown(s: &CampaignSummary, plots: &[(&str, &str)]) -> String {
         }
     }
     md
+}
+
+/// The note of a partial merge: how many trials are missing, and which shards.
+fn partial_note(md: &mut String, p: &Partial) {
+    let shards = if p.missing_shards.is_empty() {
+        String::new()
+    } else {
+        format!(" (shards {} not merged)", p.missing_shards.join(", "))
+    };
+    let _ = writeln!(
+        md,
+        "**Partial:** {} of the campaign's {} trials are missing{shards}; every figure \
+         below is of the trials present.\n",
+        p.missing_trials, p.of_trials
+    );
+}
+
+/// The table of sweep points: the swept values, then each point's statistics.
+fn sweep_table(md: &mut String, sweep: &SweepSummary) {
+    let _ = writeln!(md, "## Per sweep point\n");
+    let head: String = sweep
+        .parameters
+        .iter()
+        .map(|p| format!("| `{p}` "))
+        .collect();
+    let _ = writeln!(
+        md,
+        "{head}| trials | successes | success rate | 95 % CI | mean time s | median s | p90 s |"
+    );
+    let _ = writeln!(
+        md,
+        "{}|---:|---:|---:|---:|---:|---:|---:|",
+        "|---:".repeat(sweep.parameters.len())
+    );
+    for p in &sweep.points {
+        let vals: String = sweep
+            .parameters
+            .iter()
+            .map(|k| {
+                format!(
+                    "| {} ",
+                    p.values.get(k).map_or(String::new(), |v| v.to_string())
+                )
+            })
+            .collect();
+        let [mean, median, p90] = times(p.stats.completion_time_s);
+        let _ = writeln!(
+            md,
+            "{vals}| {} | {} | {} | {} | {mean} | {median} | {p90} |",
+            p.stats.trials,
+            p.stats.successes,
+            pct(p.stats.success_rate),
+            ci(p.stats.ci95)
+        );
+    }
+    let _ = writeln!(md);
+}
+
+/// The failure causes and the steps that failed.
+fn failure_tables(md: &mut String, o: &TrialStats) {
+    let failed = o.trials - o.successes;
+    let _ = writeln!(md, "## Failure causes\n");
+    if o.failures.is_empty() {
+        let _ = writeln!(md, "No trial failed.\n");
+        return;
+    }
+    let _ = writeln!(md, "| reason | trials | share of failures |");
+    let _ = writeln!(md, "|---|---:|---:|");
+    for (k, v) in &o.failures {
+        let _ = writeln!(
+            md,
+            "| {k} | {v} | {:.1} % |",
+            100.0 * *v as f64 / failed.max(1) as f64
+        );
+    }
+    let _ = writeln!(md, "\n| failed step | trials |\n|---|---:|");
+    for (k, v) in &o.failed_steps {
+        let _ = writeln!(md, "| {k} | {v} |");
+    }
+    let _ = writeln!(md);
 }
 
 /// `(x, rate, lo, hi)` of one sweep point.

@@ -1096,6 +1096,14 @@ impl Validate for MissionSpec {
             f.validate()
                 .map_err(|e| e.within(&format!("faults[{i}]")))?;
         }
+        self.validate_steps()
+    }
+}
+
+impl MissionSpec {
+    /// The steps: at least one, unique non-empty names, retry and goto targets that exist,
+    /// each step's action.
+    fn validate_steps(&self) -> Result<(), RangeError> {
         if self.steps.is_empty() {
             return Err(RangeError::new("steps", "[]", "at least one step"));
         }

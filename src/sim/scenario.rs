@@ -159,7 +159,7 @@ impl SimMission {
     /// # Errors
     /// serde's message (unknown field, wrong type) or the range error.
     pub fn from_value(value: &serde_yaml::Value) -> Result<Self, String> {
-        if let Some(e) = crate::config::non_finite_in(value) {
+        if let Some(e) = crate::config::number_error_in(value) {
             return Err(e.to_string());
         }
         fn read<T: serde::de::DeserializeOwned + Validate>(

@@ -50,6 +50,13 @@ fn files(dir: &Path, ext: &str) -> Vec<Vec<u8>> {
     paths.iter().map(|p| std::fs::read(p).unwrap()).collect()
 }
 
+/// The `.yaml` files of the repository's folders `dirs`, in order.
+fn yaml_seeds(dirs: &[&str]) -> Vec<Vec<u8>> {
+    dirs.iter()
+        .flat_map(|d| files(&repo().join(d), ".yaml"))
+        .collect()
+}
+
 fn copy_dir(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();
     for e in std::fs::read_dir(from).unwrap() {
@@ -98,11 +105,9 @@ fn run_mission_input(input: &[u8], dir: &Path) -> Outcome {
 }
 
 fn mission_target() -> Target {
-    let mut seeds = files(&repo().join("missions"), ".yaml");
-    seeds.extend(files(&repo().join("tests/data/missions"), ".yaml"));
     Target {
         name: "mission",
-        seeds,
+        seeds: yaml_seeds(&["missions", "tests/data/missions"]),
         mutate: yaml_mutation,
         run: run_mission_input,
         prepare: prepare_missions,
@@ -136,11 +141,9 @@ fn run_campaign_input(input: &[u8], dir: &Path) -> Outcome {
 }
 
 fn campaign_target() -> Target {
-    let mut seeds = files(&repo().join("campaigns"), ".yaml");
-    seeds.extend(files(&repo().join("tests/data/campaigns"), ".yaml"));
     Target {
         name: "campaign",
-        seeds,
+        seeds: yaml_seeds(&["campaigns", "tests/data/campaigns"]),
         mutate: yaml_mutation,
         run: run_campaign_input,
         prepare: prepare_campaigns,
@@ -162,7 +165,7 @@ fn run_vehicle_input(input: &[u8], dir: &Path) -> Outcome {
 fn vehicle_target() -> Target {
     Target {
         name: "vehicle",
-        seeds: files(&repo().join("vehicles"), ".yaml"),
+        seeds: yaml_seeds(&["vehicles"]),
         mutate: yaml_mutation,
         run: run_vehicle_input,
         prepare: |_| {},
@@ -208,7 +211,7 @@ fn run_dataset_input(input: &[u8], dir: &Path) -> Outcome {
         input.get(1..).unwrap_or_default(),
     )
     .unwrap();
-    drain(&ds)
+    drain(&ds, &OpenOptions::default())
 }
 
 /// The dataset folder's three files, each prefixed by the byte that selects it.
@@ -227,8 +230,8 @@ fn dataset_files() -> Vec<Vec<u8>> {
 }
 
 /// Opens a dataset and decodes every frame; an unreadable dataset is a refusal.
-fn drain(path: &Path) -> Outcome {
-    let dataset = open(path, &OpenOptions::default()).map_err(|e| e.to_string())?;
+fn drain(path: &Path, options: &OpenOptions) -> Outcome {
+    let dataset = open(path, options).map_err(|e| e.to_string())?;
     for item in dataset.frames {
         if let FrameItem::Frame(raw) = item {
             let _ = raw.decode();
@@ -259,16 +262,11 @@ fn dataset_target() -> Target {
 
 // --- bags: the sidecar and the MCAP container ---
 
-/// A bag of a CameraInfo and three 64 x 48 frames (two raw, one PNG).
+/// A bag of a 64 x 48 camera's CameraInfo, two raw 2 x 2 frames (a size the camera does not
+/// have) and a 64 x 48 PNG frame.
 fn seed_bag() -> Vec<u8> {
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("seed.mcap");
-    let raw = |level: u8, stamp: i32| {
-        let mut b = image_cdr("mono8", stamp);
-        // A 2 x 2 frame from the shared builder; the camera is 64 x 48, so some are refused.
-        b.push(level);
-        b
-    };
     write_bag(
         &path,
         &[
@@ -278,8 +276,8 @@ fn seed_bag() -> Vec<u8> {
         ],
         &[
             (0, 1, camera_info_cdr(64, 48, 50.0)),
-            (1, 2, raw(10, 1)),
-            (1, 3, raw(20, 2)),
+            (1, 2, image_cdr("mono8", 1)),
+            (1, 3, image_cdr("mono8", 2)),
             (2, 4, compressed_cdr("png", &grey_png(30), 3)),
         ],
     );
@@ -298,9 +296,7 @@ fn run_sidecar_input(input: &[u8], dir: &Path) -> Outcome {
         topic: Some("/cam/image_raw".into()),
         tag: None,
     };
-    let dataset = open(&dir.join("bag.mcap"), &options).map_err(|e| e.to_string())?;
-    dataset.frames.for_each(drop);
-    Ok(())
+    drain(&dir.join("bag.mcap"), &options)
 }
 
 fn sidecar_target() -> Target {
@@ -327,17 +323,7 @@ fn run_mcap_input(input: &[u8], dir: &Path) -> Outcome {
             topic: Some(topic.into()),
             tag: None,
         };
-        drain_with(&dir.join("in.mcap"), &options)?;
-    }
-    Ok(())
-}
-
-fn drain_with(path: &Path, options: &OpenOptions) -> Outcome {
-    let dataset = open(path, options).map_err(|e| e.to_string())?;
-    for item in dataset.frames {
-        if let FrameItem::Frame(raw) = item {
-            let _ = raw.decode();
-        }
+        drain(&dir.join("in.mcap"), &options)?;
     }
     Ok(())
 }
