@@ -18,8 +18,8 @@ use crate::eval::spec::{
     mission_from_value, resolve_alias, set_path, Campaign, CampaignError, MAX_TRIALS,
 };
 use crate::mission::report::{write_report, Summary};
-use crate::mission::runner::Outcome;
-use crate::sim::scenario::run_mission;
+use crate::mission::runner::{Outcome, RunOutput};
+use crate::sim::scenario::{run_mission, SimMission};
 use crate::telemetry::{Discard, TelemetryRow, TelemetrySink};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
@@ -239,26 +239,43 @@ fn yaml_to_json(v: &serde_yaml::Value) -> serde_json::Value {
     serde_json::to_value(v).unwrap_or(serde_json::Value::Null)
 }
 
-/// Runs one trial to its record.
-fn run_trial(
+/// One trial made ready to run: its seed, the mission tree with its values written in, the
+/// values by parameter name, and the checked mission.
+#[derive(Debug, Clone)]
+pub struct TrialPlan {
+    /// Sweep point.
+    pub point: usize,
+    /// Trial index within the point.
+    pub index: u64,
+    /// The trial's seed (the mission's seed for this trial).
+    pub seed: u64,
+    /// The base mission's tree with the sweep values and draws written in.
+    pub tree: serde_yaml::Value,
+    /// Every drawn or swept value, by parameter name as written in the campaign.
+    pub parameters: BTreeMap<String, serde_json::Value>,
+    /// The tree read and checked as a mission and scenario.
+    pub mission: SimMission,
+}
+
+/// Builds trial `index` of sweep point `point` (of `points`, [`Campaign::sweep_points`]).
+///
+/// # Errors
+/// [`EvalError::Trial`] when a value does not fit the mission's tree or the mission rejects
+/// the drawn values.
+pub fn plan_trial(
     campaign: &Campaign,
     points: &[Vec<serde_yaml::Value>],
-    id: TrialId,
-    keep_runs: Option<&Path>,
-) -> Result<TrialRecord, EvalError> {
-    let seed = trial_seed(campaign.spec.seed, id.index);
-    let fail =
-        |parameters: &BTreeMap<String, serde_json::Value>, message: String| EvalError::Trial {
-            file: campaign.file.clone(),
-            point: id.point,
-            index: id.index,
-            parameters: serde_json::to_string(parameters).unwrap_or_default(),
-            message,
-        };
-    let (tree, parameters) =
-        trial_mission(campaign, &points[id.point], seed).map_err(|m| fail(&BTreeMap::new(), m))?;
-    let spec = mission_from_value(&tree).map_err(|m| {
-        fail(
+    point: usize,
+    index: u64,
+) -> Result<TrialPlan, EvalError> {
+    let seed = trial_seed(campaign.spec.seed, index);
+    let (tree, parameters) = trial_mission(campaign, &points[point], seed)
+        .map_err(|m| trial_error(campaign, point, index, &BTreeMap::new(), m))?;
+    let mission = mission_from_value(&tree).map_err(|m| {
+        trial_error(
+            campaign,
+            point,
+            index,
             &parameters,
             format!(
                 "the mission rejects the drawn values: {m}; keep the draws inside the \
@@ -266,6 +283,41 @@ fn run_trial(
             ),
         )
     })?;
+    Ok(TrialPlan {
+        point,
+        index,
+        seed,
+        tree,
+        parameters,
+        mission,
+    })
+}
+
+/// [`EvalError::Trial`] for trial `index` of point `point` with the values it got.
+fn trial_error(
+    campaign: &Campaign,
+    point: usize,
+    index: u64,
+    parameters: &BTreeMap<String, serde_json::Value>,
+    message: String,
+) -> EvalError {
+    EvalError::Trial {
+        file: campaign.file.clone(),
+        point,
+        index,
+        parameters: serde_json::to_string(parameters).unwrap_or_default(),
+        message,
+    }
+}
+
+/// Runs one trial to its record.
+fn run_trial(
+    campaign: &Campaign,
+    points: &[Vec<serde_yaml::Value>],
+    id: TrialId,
+    keep_runs: Option<&Path>,
+) -> Result<TrialRecord, EvalError> {
+    let plan = plan_trial(campaign, points, id.point, id.index)?;
     // Rows are kept only for a run whose report is kept; the metrics need none of them.
     let mut rows: Vec<TelemetryRow> = Vec::new();
     let sink: &mut dyn TelemetrySink = if keep_runs.is_some() {
@@ -273,19 +325,30 @@ fn run_trial(
     } else {
         &mut Discard
     };
-    let out = run_mission(&spec, &campaign.mission_dir, Some(seed), sink, |_| {})
-        .map_err(|e| fail(&parameters, e.to_string()))?;
+    let out = run_mission(
+        &plan.mission,
+        &campaign.mission_dir,
+        Some(plan.seed),
+        sink,
+        |_| {},
+    )
+    .map_err(|e| trial_error(campaign, id.point, id.index, &plan.parameters, e.to_string()))?;
     if let Some(dir) = keep_runs {
         let dir = dir.join(format!("p{}-t{}", id.point, id.index));
         write_report(&dir, &out, &rows)
             .map_err(|e| EvalError::Report(ReportError::Run(e.to_string())))?;
     }
-    let summary = Summary::of(&out);
-    Ok(TrialRecord {
-        point: id.point,
-        index: id.index,
-        seed,
-        parameters,
+    Ok(trial_record(&plan, &out))
+}
+
+/// The record of a trial that ran as `plan` to `out`.
+pub fn trial_record(plan: &TrialPlan, out: &RunOutput) -> TrialRecord {
+    let summary = Summary::of(out);
+    TrialRecord {
+        point: plan.point,
+        index: plan.index,
+        seed: plan.seed,
+        parameters: plan.parameters.clone(),
         outcome: out.outcome,
         failure_reason: out.failure_reason,
         failure_detail: out.failure_detail.clone(),
@@ -310,7 +373,7 @@ fn run_trial(
             mpc_fallbacks: out.mpc.fallbacks,
             collisions: summary.metrics.collisions,
         },
-    })
+    }
 }
 
 /// The longest line `trials.jsonl` may have: a record of a mission of 100,000 steps is
