@@ -344,3 +344,157 @@ fn detect_reads_a_datasets_sensor_yaml_like_the_same_camera_info() {
     assert_eq!(detections.len(), 1, "{from_sensor}");
     assert!(detections[0]["pose"].is_object(), "{from_sensor}");
 }
+
+/// One output-folder policy: `run`, `eval`, `eval merge`, `eval rerun`, `replay` and `record`
+/// refuse a folder that already holds files, touching nothing in it, and write into it with
+/// `--force` (leaving files of other names); `eval --force` starts a campaign afresh over
+/// the results in it.
+#[test]
+fn every_command_refuses_a_folder_holding_files_unless_forced() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mission = tmp.path().join("short.yaml");
+    std::fs::write(
+        &mission,
+        ANYWHERE_MISSION.replace("vehicle_file: boat.yaml\n", ""),
+    )
+    .unwrap();
+    let campaign = root.join("tests/data/campaigns/valid-short.yaml");
+    let campaign_out = tmp.path().join("campaign");
+    succeeds_in(
+        tmp.path(),
+        &[
+            "eval",
+            campaign.to_str().unwrap(),
+            "--trials",
+            "1",
+            "--out",
+            campaign_out.to_str().unwrap(),
+            "--quiet",
+        ],
+    );
+    let dataset = root.join("datasets/indoor-approach");
+    let record_mission = root.join("datasets/missions/indoor-approach.yaml");
+    let commands: Vec<(&str, Vec<String>)> = vec![
+        (
+            "run",
+            vec![
+                "run".into(),
+                mission.display().to_string(),
+                "--quiet".into(),
+            ],
+        ),
+        (
+            "eval",
+            vec![
+                "eval".into(),
+                campaign.display().to_string(),
+                "--trials".into(),
+                "1".into(),
+                "--quiet".into(),
+            ],
+        ),
+        (
+            "merge",
+            vec![
+                "eval".into(),
+                "merge".into(),
+                campaign_out.display().to_string(),
+            ],
+        ),
+        (
+            "rerun",
+            vec![
+                "eval".into(),
+                "rerun".into(),
+                campaign_out.display().to_string(),
+                "--trial".into(),
+                "p0-t0".into(),
+            ],
+        ),
+        (
+            "replay",
+            vec![
+                "replay".into(),
+                dataset.display().to_string(),
+                "--every".into(),
+                "30".into(),
+                "--quiet".into(),
+            ],
+        ),
+        (
+            "record",
+            vec![
+                "record".into(),
+                record_mission.display().to_string(),
+                "--every".into(),
+                "15".into(),
+            ],
+        ),
+    ];
+    for (name, args) in commands {
+        let out_dir = tmp.path().join(format!("out-{name}"));
+        std::fs::create_dir(&out_dir).unwrap();
+        std::fs::write(out_dir.join("notes.txt"), "mine").unwrap();
+        let mut args: Vec<&str> = args.iter().map(String::as_str).collect();
+        args.extend(["--out", out_dir.to_str().unwrap()]);
+        let refused = quadboat_in(tmp.path(), &args);
+        assert_eq!(refused.status.code(), Some(2), "{name}");
+        let err = String::from_utf8_lossy(&refused.stderr);
+        assert!(
+            err.contains("already holds files; pass --force"),
+            "{name}: {err}"
+        );
+        assert_eq!(
+            std::fs::read_dir(&out_dir).unwrap().count(),
+            1,
+            "{name} wrote into it"
+        );
+        args.push("--force");
+        let forced = quadboat_in(tmp.path(), &args);
+        assert!(
+            matches!(forced.status.code(), Some(0 | 1)),
+            "{name}: {}",
+            String::from_utf8_lossy(&forced.stderr)
+        );
+        assert_eq!(
+            std::fs::read_to_string(out_dir.join("notes.txt")).unwrap(),
+            "mine"
+        );
+        assert!(
+            std::fs::read_dir(&out_dir).unwrap().count() > 1,
+            "{name} wrote nothing"
+        );
+    }
+
+    // A campaign's own results: refused naming --resume and --force; --force starts afresh.
+    let fresh = |trials: &str, extra: &[&str]| {
+        let mut args = vec![
+            "eval",
+            campaign.to_str().unwrap(),
+            "--trials",
+            trials,
+            "--out",
+        ];
+        args.push(campaign_out.to_str().unwrap());
+        args.push("--quiet");
+        args.extend_from_slice(extra);
+        quadboat_in(tmp.path(), &args)
+    };
+    let refused = fresh("2", &[]);
+    assert_eq!(refused.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        err.contains("--resume to continue them, --force to start afresh"),
+        "{err}"
+    );
+    assert!(fresh("2", &["--force"]).status.success());
+    let trials = std::fs::read_to_string(campaign_out.join("trials.jsonl")).unwrap();
+    assert_eq!(
+        trials.lines().count(),
+        4,
+        "two trials at each of two points, none kept: {trials}"
+    );
+    let both = fresh("2", &["--force", "--resume"]);
+    assert_eq!(both.status.code(), Some(2), "--force and --resume conflict");
+}

@@ -671,7 +671,7 @@ fn nothing_readable_exits_non_zero_with_the_reason() {
         serde_yaml::to_string(&sidecar).unwrap(),
     )
     .unwrap();
-    let (out, s) = replay_cli(&video, &out_dir, &[]);
+    let (out, s) = replay_cli(&video, &out_dir, &["--force"]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -851,15 +851,38 @@ fn record_then_replay_end_to_end() {
     let index = std::fs::read_to_string(ds[0].join("cam0/data.csv")).unwrap();
     // 2 s at 15 Hz, every 3rd frame.
     assert_eq!(index.lines().count() - 1, 10, "{index}");
-    // Recording again into the same folder is refused, not overwritten.
-    let again = quadboat(&[
-        "record",
-        mission.to_str().unwrap(),
-        "--out",
-        ds[0].to_str().unwrap(),
-    ]);
-    assert!(!again.status.success());
-    assert!(String::from_utf8_lossy(&again.stderr).contains("already holds a dataset"));
+    // Recording again into the same folder is refused, not overwritten, unless forced: then
+    // the old dataset is replaced whole (a stray frame of it does not survive).
+    let record_again = |extra: &[&str]| {
+        let mut args = vec![
+            "record",
+            mission.to_str().unwrap(),
+            "--out",
+            ds[0].to_str().unwrap(),
+            "--every",
+            "3",
+        ];
+        args.extend_from_slice(extra);
+        quadboat(&args)
+    };
+    let again = record_again(&[]);
+    assert_eq!(again.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(err.contains("already holds files; pass --force"), "{err}");
+    let stray = ds[0].join("cam0/data/1.jpg");
+    std::fs::write(&stray, b"stale").unwrap();
+    let again = record_again(&["--force"]);
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    assert!(!stray.exists(), "the old dataset's frames are removed");
+    assert_eq!(
+        std::fs::read_to_string(ds[0].join("cam0/data.csv")).unwrap(),
+        index,
+        "the same recording again"
+    );
 
     let out_dir = tmp.path().join("r");
     let (out, s) = replay_cli(&ds[0], &out_dir, &["--annotate"]);

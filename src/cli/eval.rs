@@ -4,6 +4,7 @@
 use anyhow::Context;
 use clap::{Args, Subcommand};
 use quadboat::eval::report::{CampaignSummary, TrialStats};
+use quadboat::eval::rerun::{rerun_trial, TrialRef};
 use quadboat::eval::runner::{merge_outputs, run_campaign, CampaignProgress, RunOptions, Shard};
 use quadboat::eval::spec::Campaign;
 use quadboat::telemetry::table::{Align, Table};
@@ -44,6 +45,10 @@ pub struct EvalArgs {
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
+    /// Start afresh in an output folder that holds files, a campaign's results among them
+    /// (its trials.jsonl is replaced; without `--resume` only).
+    #[arg(long, conflicts_with = "resume")]
+    pub force: bool,
 }
 
 /// Subcommands of `quadboat eval`.
@@ -51,6 +56,29 @@ pub struct EvalArgs {
 pub enum EvalCommand {
     /// Combine the outputs of shards of one campaign into one summary.
     Merge(MergeArgs),
+    /// Rerun one trial of a campaign output alone, with its full run report, and check that
+    /// it reproduces the trial's record.
+    Rerun(RerunArgs),
+}
+
+/// Arguments of `quadboat eval rerun`.
+#[derive(Debug, Args)]
+pub struct RerunArgs {
+    /// The campaign's output directory (with meta.json and trials.jsonl).
+    pub dir: PathBuf,
+    /// The trial: its index (`17`), or `p<point>-t<index>` with a sweep (`p2-t17`).
+    #[arg(long)]
+    pub trial: TrialRef,
+    /// Output directory (default `<dir>/reruns/p<point>-t<index>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// The campaign file, when it has moved since the campaign ran.
+    #[arg(long)]
+    pub campaign: Option<PathBuf>,
+    /// Write into the output folder even when it holds files (files of the same names are
+    /// replaced).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Arguments of `quadboat eval merge`.
@@ -68,6 +96,10 @@ pub struct MergeArgs {
     /// Merge even when shards or trials are missing (the summary says which).
     #[arg(long)]
     pub partial: bool,
+    /// Merge into an output folder that holds files, a merged campaign's results among them
+    /// (replaced).
+    #[arg(long)]
+    pub force: bool,
 }
 
 fn fmt_duration(s: f64) -> String {
@@ -177,6 +209,13 @@ fn print_summary(summary: &CampaignSummary, out_dir: &Path) -> anyhow::Result<()
     Ok(())
 }
 
+/// Whether `dir` holds a campaign's results: the runner and the merge refuse it with their
+/// own, more precise reasons (resume it, it is an input, `--force` replaces it).
+fn holds_results(dir: &Path) -> bool {
+    use quadboat::eval::runner::{META_FILE, TRIALS_FILE};
+    dir.join(TRIALS_FILE).exists() || dir.join(META_FILE).exists()
+}
+
 /// Says on stderr that the output folder's lock was left by a writer that did not release it.
 fn note_taken_over(holder: Option<&str>, out_dir: &Path) {
     if let Some(h) = holder {
@@ -190,8 +229,10 @@ fn note_taken_over(holder: Option<&str>, out_dir: &Path) {
 impl EvalArgs {
     /// Runs the campaign (or the merge) and prints its summary.
     pub fn execute(self) -> anyhow::Result<ExitCode> {
-        if let Some(EvalCommand::Merge(m)) = self.command {
-            return m.execute();
+        match self.command {
+            Some(EvalCommand::Merge(m)) => return m.execute(),
+            Some(EvalCommand::Rerun(r)) => return r.execute(),
+            None => {}
         }
         let Some(file) = self.campaign else {
             anyhow::bail!("no campaign file given");
@@ -207,8 +248,14 @@ impl EvalArgs {
                 super::run::timestamp()
             ))
         });
-        super::output::check_output_dir("--out", &out_dir)?;
+        // A resumed campaign's folder holds its results, and is written into.
+        super::output::check_output_dir(
+            "--out",
+            &out_dir,
+            super::output::Existing::forced(self.force || self.resume || holds_results(&out_dir)),
+        )?;
         let options = RunOptions {
+            force: self.force,
             trials: self.trials,
             jobs: self.jobs,
             resume: self.resume,
@@ -251,11 +298,66 @@ impl MergeArgs {
                 .to_string();
             PathBuf::from(format!("{first}-merged"))
         });
-        super::output::check_output_dir("--out", &out_dir)?;
-        let outcome = merge_outputs(&self.dirs, &out_dir, self.campaign.as_deref(), self.partial)
-            .context("merging campaign outputs")?;
+        super::output::check_output_dir(
+            "--out",
+            &out_dir,
+            super::output::Existing::forced(self.force || holds_results(&out_dir)),
+        )?;
+        let outcome = merge_outputs(
+            &self.dirs,
+            &out_dir,
+            self.campaign.as_deref(),
+            self.partial,
+            self.force,
+        )
+        .context("merging campaign outputs")?;
         note_taken_over(outcome.taken_over.as_deref(), &out_dir);
         print_summary(&outcome.summary, &out_dir)?;
         Ok(ExitCode::SUCCESS)
+    }
+}
+
+impl RerunArgs {
+    /// Reruns the trial, prints its run summary and whether it reproduces its record; exits
+    /// 1 when it does not.
+    pub fn execute(self) -> anyhow::Result<ExitCode> {
+        let name = match self.trial.point {
+            Some(p) => format!("p{p}-t{}", self.trial.index),
+            None => format!("p0-t{}", self.trial.index),
+        };
+        let out_dir = self
+            .out
+            .clone()
+            .unwrap_or_else(|| self.dir.join("reruns").join(&name));
+        super::output::check_output_dir(
+            "--out",
+            &out_dir,
+            super::output::Existing::forced(self.force),
+        )?;
+        let outcome = rerun_trial(&self.dir, self.campaign.as_deref(), self.trial, &out_dir)
+            .with_context(|| format!("rerunning trial {name} of {}", self.dir.display()))?;
+        super::run::print_summary(&outcome.summary, &out_dir)?;
+        println!("Resolved mission: {}", outcome.mission_file.display());
+        let trials = self.dir.join(quadboat::eval::runner::TRIALS_FILE);
+        match (&outcome.recorded, outcome.first_difference()) {
+            (None, _) => {
+                println!(
+                    "{} holds no record of this trial: nothing to compare.",
+                    trials.display()
+                );
+                Ok(ExitCode::SUCCESS)
+            }
+            (Some((line, _)), None) => {
+                println!("Reproduces {}:{line} byte for byte.", trials.display());
+                Ok(ExitCode::SUCCESS)
+            }
+            (Some((line, _)), Some((at, recorded, rerun))) => {
+                println!(
+                    "DIFFERS from {}:{line} at byte {at}:\n  recorded: {recorded}\n  rerun:    {rerun}",
+                    trials.display()
+                );
+                Ok(ExitCode::from(1))
+            }
+        }
     }
 }

@@ -9,7 +9,7 @@ use quadboat::perception::pipeline::PerceptionMode;
 use quadboat::sim::scenario::{run_mission_recording, SimMission};
 use quadboat::telemetry::Discard;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Arguments of `quadboat record`.
@@ -32,6 +32,10 @@ pub struct RecordArgs {
     /// JPEG quality, 1-100.
     #[arg(long, default_value_t = 90)]
     pub quality: u8,
+    /// Write into an output folder that holds files: a dataset in it is replaced (its
+    /// `cam0/` and `groundtruth/` are removed first).
+    #[arg(long)]
+    pub force: bool,
 }
 
 impl RecordArgs {
@@ -47,7 +51,11 @@ impl RecordArgs {
             anyhow::bail!("--quality {}: expected 1 to 100", self.quality);
         }
         let mut file = SimMission::load(&self.mission).context("loading the mission")?;
-        super::output::check_output_dir("--out", &self.out)?;
+        super::output::check_output_dir(
+            "--out",
+            &self.out,
+            super::output::Existing::forced(self.force),
+        )?;
         let perception = &mut file.mission.perception;
         perception.mode = PerceptionMode::Rendered;
         // Every camera frame drawn whole: no tracking window, no skipped search frames.
@@ -103,6 +111,9 @@ impl RecordArgs {
         } else {
             ImageFormat::Jpeg(self.quality)
         };
+        if self.force {
+            remove_dataset(&self.out)?;
+        }
         let mut writer = EurocWriter::create(&self.out, &dataset, &sensor, format)?;
         let mut seen = 0usize;
         let mut write_error: Option<anyhow::Error> = None;
@@ -157,4 +168,17 @@ impl RecordArgs {
         }
         Ok(ExitCode::SUCCESS)
     }
+}
+
+/// Removes the dataset folders `record` writes (`cam0/`, `groundtruth/`) from `dir`, for
+/// `--force`; other files are left.
+fn remove_dataset(dir: &Path) -> anyhow::Result<()> {
+    for sub in ["cam0", "groundtruth"] {
+        let path = dir.join(sub);
+        if path.is_dir() {
+            std::fs::remove_dir_all(&path)
+                .with_context(|| format!("removing the old dataset's {}", path.display()))?;
+        }
+    }
+    Ok(())
 }

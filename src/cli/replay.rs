@@ -19,7 +19,7 @@ pub struct ReplayArgs {
     /// a sidecar `NAME.yaml`, or `--family` and `--tag-size`; a video's sidecar also gives
     /// its camera).
     pub dataset: PathBuf,
-    /// Output directory (default `replays/<dataset name>`).
+    /// Output directory (default `replays/<dataset name>-<UTC timestamp>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// The image topic of a bag.
@@ -54,6 +54,10 @@ pub struct ReplayArgs {
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
+    /// Write into the output folder even when it holds files (files of the same names are
+    /// replaced).
+    #[arg(long)]
+    pub force: bool,
 }
 
 const DETECTIONS_HEADER: [&str; 23] = [
@@ -233,11 +237,15 @@ impl ReplayArgs {
                 .dataset
                 .file_stem()
                 .map_or("dataset".into(), |n| n.to_string_lossy().into_owned());
-            PathBuf::from("replays").join(name)
+            PathBuf::from("replays").join(format!("{name}-{}", super::run::timestamp()))
         });
         // Checked before anything is read or written.
         quadboat::config::worker_count("--threads", self.threads, usize::MAX)?;
-        super::output::check_output_dir("--out", &out_dir)?;
+        super::output::check_output_dir(
+            "--out",
+            &out_dir,
+            super::output::Existing::forced(self.force),
+        )?;
         let mission = match &self.mission {
             Some(p) => Some(SimMission::load(p).context("--mission")?.mission),
             None => None,

@@ -26,6 +26,10 @@ pub struct RunArgs {
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
+    /// Write into the output folder even when it holds files (files of the same names are
+    /// replaced).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// The directory of a mission file, for relative paths in it.
@@ -68,7 +72,11 @@ impl RunArgs {
         let out_dir = self.out.clone().unwrap_or_else(|| {
             PathBuf::from("runs").join(format!("{}-{}", spec.name, timestamp()))
         });
-        super::output::check_output_dir("--out", &out_dir)?;
+        super::output::check_output_dir(
+            "--out",
+            &out_dir,
+            super::output::Existing::forced(self.force),
+        )?;
         let dir = mission_dir(&self.mission);
         let (plant, start) = build(&file, &dir, self.seed.unwrap_or(spec.seed))
             .with_context(|| format!("starting {}", self.mission.display()))?;
@@ -128,7 +136,7 @@ fn progress_printer(terminal: bool, quiet: bool) -> impl FnMut(&Progress) {
 }
 
 /// Prints the run's outcome, its steps' table and the MPC line.
-fn print_summary(summary: &Summary, out_dir: &Path) -> anyhow::Result<()> {
+pub fn print_summary(summary: &Summary, out_dir: &Path) -> anyhow::Result<()> {
     let mut stdout = std::io::stdout().lock();
     writeln!(
         stdout,

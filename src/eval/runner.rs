@@ -109,6 +109,9 @@ pub struct RunOptions {
     pub shard: Option<Shard>,
     /// Also write each trial's full run report into `runs/p<point>-t<index>/`.
     pub keep_runs: bool,
+    /// Without `resume`, start afresh in a folder holding another run's trials (its
+    /// `trials.jsonl` is replaced) instead of refusing it.
+    pub force: bool,
 }
 
 /// Progress after each finished trial.
@@ -150,7 +153,7 @@ pub enum EvalError {
         message: String,
     },
     /// The output directory already holds results and `--resume` was not given.
-    #[error("{} already holds trial results: pass --resume to continue them, or choose another --out", dir.display())]
+    #[error("{} already holds trial results: pass --resume to continue them, --force to start afresh (they are replaced), or choose another --out", dir.display())]
     Existing {
         /// The directory.
         dir: PathBuf,
@@ -332,11 +335,20 @@ fn run_trial(
         sink,
         |_| {},
     )
-    .map_err(|e| trial_error(campaign, id.point, id.index, &plan.parameters, e.to_string()))?;
+    .map_err(|e| {
+        trial_error(
+            campaign,
+            id.point,
+            id.index,
+            &plan.parameters,
+            e.to_string(),
+        )
+    })?;
     if let Some(dir) = keep_runs {
         let dir = dir.join(format!("p{}-t{}", id.point, id.index));
         write_report(&dir, &out, &rows)
             .map_err(|e| EvalError::Report(ReportError::Run(e.to_string())))?;
+        crate::eval::rerun::write_resolved_mission(&dir, campaign, &plan)?;
     }
     Ok(trial_record(&plan, &out))
 }
@@ -524,13 +536,17 @@ fn check_options(options: &RunOptions, trials: u64, points: u64) -> Result<(), E
 fn finished_trials(
     out_dir: &Path,
     meta: &Meta,
-    resume: bool,
+    options: &RunOptions,
 ) -> Result<Vec<TrialRecord>, EvalError> {
     let trials_path = out_dir.join(TRIALS_FILE);
     if !trials_path.exists() {
         return Ok(Vec::new());
     }
-    if !resume {
+    if !options.resume {
+        if options.force {
+            std::fs::remove_file(&trials_path).map_err(io_err(&trials_path))?;
+            return Ok(Vec::new());
+        }
         if read_trials(&trials_path, false)?.is_empty() {
             return Ok(Vec::new());
         }
@@ -592,7 +608,7 @@ pub fn run_campaign(
         shard: options.shard,
     };
     let trials_path = out_dir.join(TRIALS_FILE);
-    let mut done = finished_trials(out_dir, &meta, options.resume)?;
+    let mut done = finished_trials(out_dir, &meta, options)?;
     std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
     write_meta(out_dir, &meta)?;
 
@@ -719,8 +735,9 @@ pub fn merge_outputs(
     out_dir: &Path,
     campaign_file: Option<&Path>,
     partial: bool,
+    replace: bool,
 ) -> Result<CampaignOutcome, EvalError> {
-    let metas = merge_metas(dirs, out_dir)?;
+    let metas = merge_metas(dirs, out_dir, replace)?;
     let (first_dir, first) = metas[0].clone();
     let file = campaign_file.map_or_else(|| first.campaign_file.clone(), Path::to_path_buf);
     let campaign = Campaign::load(&file)?;
@@ -772,6 +789,7 @@ pub fn merge_outputs(
 fn merge_metas<'a>(
     dirs: &'a [PathBuf],
     out_dir: &Path,
+    replace: bool,
 ) -> Result<Vec<(&'a PathBuf, Meta)>, EvalError> {
     let refuse = |message: &str| {
         Err(EvalError::Mismatch {
@@ -786,10 +804,10 @@ fn merge_metas<'a>(
     if dirs.iter().any(same) {
         return refuse("is one of the outputs being merged: merge into a new --out");
     }
-    if out_dir.join(TRIALS_FILE).exists() || out_dir.join(META_FILE).exists() {
+    if !replace && (out_dir.join(TRIALS_FILE).exists() || out_dir.join(META_FILE).exists()) {
         return refuse(
             "already holds campaign results (trials.jsonl or meta.json), which a merge would \
-             replace: merge into a new --out",
+             replace: merge into a new --out, or pass --force to replace them",
         );
     }
     let mut metas = Vec::new();
