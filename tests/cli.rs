@@ -498,3 +498,68 @@ fn every_command_refuses_a_folder_holding_files_unless_forced() {
     let both = fresh("2", &["--force", "--resume"]);
     assert_eq!(both.status.code(), Some(2), "--force and --resume conflict");
 }
+
+/// A settle step's metrics are labelled by axis in summary.json and printed in their own
+/// table: the y MAE is the mean |target_ey_m| of the step's rows in telemetry.csv (the wanted
+/// offset across is zero), and the table shows it in millimetres.
+#[test]
+fn settle_metrics_are_labelled_in_the_summary_and_the_console_table() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mission = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/visual-step-x.yaml");
+    let out_dir = tmp.path().join("run");
+    let out = quadboat_in(
+        tmp.path(),
+        &[
+            "run",
+            mission.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+            "--quiet",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+            .unwrap();
+    let settle = &summary["steps"][0]["metrics"]["settle"];
+    for key in ["x_m", "y_m", "psi_rad"] {
+        assert!(settle["mae"][key].is_f64(), "mae.{key}: {settle}");
+    }
+    for key in ["x", "y", "psi"] {
+        assert!(
+            settle["settling_time_s"].get(key).is_some(),
+            "settling_time_s.{key}: {settle}"
+        );
+    }
+    let csv = std::fs::read_to_string(out_dir.join("telemetry.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (step, ey) = (col("step"), col("target_ey_m"));
+    let errors: Vec<f64> = lines
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|f| f[step] == "servo" && !f[ey].is_empty())
+        .map(|f| f[ey].parse::<f64>().unwrap().abs())
+        .collect();
+    let mae_y = errors.iter().sum::<f64>() / errors.len() as f64;
+    // telemetry.csv writes six decimals: each value, so their mean, is within 5e-7 m.
+    let got = settle["mae"]["y_m"].as_f64().unwrap();
+    assert!(
+        (got - mae_y).abs() <= 5e-7,
+        "{got} vs {mae_y} from {} rows",
+        errors.len()
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let row = stdout
+        .lines()
+        .skip_while(|l| !l.starts_with("settle step"))
+        .nth(2)
+        .unwrap_or_else(|| panic!("no settle table: {stdout}"));
+    let cells: Vec<&str> = row.split_whitespace().collect();
+    assert_eq!(cells[0], "servo", "{row}");
+    assert_eq!(cells[2], format!("{:.1}", mae_y * 1000.0), "{row}");
+}

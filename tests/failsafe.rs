@@ -327,7 +327,7 @@ fn the_fault_mission_recovers_from_its_faults() {
         .unwrap()
         .time_s;
     let m = settle.metrics.settle.expect("settle metrics");
-    for t in m.settling_time_s {
+    for t in m.settling_time_s.to_array() {
         let t = t.expect("settled on every axis");
         assert!(t >= 0.0 && t <= retry_end - retry_start, "{m:?}");
     }
@@ -339,5 +339,9 @@ fn the_fault_mission_recovers_from_its_faults() {
         .collect();
     // y: the wanted offset across is zero.
     let mae_y = errors.iter().map(|e| e[1].abs()).sum::<f64>() / errors.len() as f64;
-    assert!((m.mae[1] - mae_y).abs() < 1e-12, "{} vs {mae_y}", m.mae[1]);
+    assert!(
+        (m.mae.y_m - mae_y).abs() < 1e-12,
+        "{} vs {mae_y}",
+        m.mae.y_m
+    );
 }

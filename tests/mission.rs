@@ -184,7 +184,7 @@ fn a_late_frame_is_placed_at_its_exposure() {
         if place {
             assert_eq!(out.outcome, Outcome::Success, "{:?}", out.failure_detail);
             let m = &out.settle.iter().find(|(s, _)| s == "servo").unwrap().1;
-            let t = m.settling_time_s[2].expect("settled");
+            let t = m.settling_time_s.psi.expect("settled");
             assert!(t < 5.0, "settling {t}");
         } else {
             assert_eq!(out.outcome, Outcome::Failure);
@@ -220,10 +220,10 @@ fn visual_steps_settle_on_the_camera_alone() {
             .iter()
             .find(|(s, _)| s == "servo")
             .expect("settle metrics");
-        let t = m.settling_time_s[axis].expect("settled");
+        let t = m.settling_time_s.to_array()[axis].expect("settled");
         assert!(t > 0.0 && t < 15.7, "{name}: settling {t}");
         let limit = [0.0161, 0.0179, 0.0849][axis];
-        assert!(m.mae[axis] < limit, "{name}: MAE {:?}", m.mae);
+        assert!(m.mae.to_array()[axis] < limit, "{name}: MAE {:?}", m.mae);
         // The tag was really seen through the rendered camera most of the time.
         let frames = out.rows.iter().filter(|r| r.tag_detected).count();
         assert!(frames > 200, "{name}: {frames} detections");
@@ -243,7 +243,10 @@ fn the_tracking_window_gives_the_full_frame_result() {
     assert_eq!(windowed.outcome, Outcome::Success);
     assert_eq!(whole.outcome, Outcome::Success);
     assert!((windowed.duration_s - whole.duration_s).abs() < 0.2);
-    let (a, b) = (windowed.settle[0].1.mae, whole.settle[0].1.mae);
+    let (a, b) = (
+        windowed.settle[0].1.mae.to_array(),
+        whole.settle[0].1.mae.to_array(),
+    );
     for axis in 0..3 {
         assert!(
             (a[axis] - b[axis]).abs() < 1e-3,

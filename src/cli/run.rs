@@ -135,7 +135,39 @@ fn progress_printer(terminal: bool, quiet: bool) -> impl FnMut(&Progress) {
     }
 }
 
-/// Prints the run's outcome, its steps' table and the MPC line.
+/// The settle steps' camera errors: MAE and settling time per body axis (`-`: the axis never
+/// stayed inside its tolerance); `None` without a settle step that finished.
+fn settle_table(summary: &Summary) -> Option<Table> {
+    let mut t = Table::new(&[
+        ("settle step", Align::Left),
+        ("MAE x mm", Align::Right),
+        ("MAE y mm", Align::Right),
+        ("MAE psi rad", Align::Right),
+        ("settled x s", Align::Right),
+        ("settled y s", Align::Right),
+        ("settled psi s", Align::Right),
+    ]);
+    let mut any = false;
+    for s in &summary.steps {
+        let Some(m) = &s.metrics.settle else {
+            continue;
+        };
+        any = true;
+        let time = |t: Option<f64>| t.map_or("-".to_string(), |t| format!("{t:.1}"));
+        t.row([
+            s.name.clone(),
+            format!("{:.1}", m.mae.x_m * 1000.0),
+            format!("{:.1}", m.mae.y_m * 1000.0),
+            format!("{:.4}", m.mae.psi_rad),
+            time(m.settling_time_s.x),
+            time(m.settling_time_s.y),
+            time(m.settling_time_s.psi),
+        ]);
+    }
+    any.then_some(t)
+}
+
+/// Prints the run's outcome, its steps' table, the settle steps' table and the MPC line.
 pub fn print_summary(summary: &Summary, out_dir: &Path) -> anyhow::Result<()> {
     let mut stdout = std::io::stdout().lock();
     writeln!(
@@ -179,6 +211,9 @@ pub fn print_summary(summary: &Summary, out_dir: &Path) -> anyhow::Result<()> {
         ]);
     }
     writeln!(stdout, "{t}")?;
+    if let Some(settle) = settle_table(summary) {
+        writeln!(stdout, "{settle}")?;
+    }
     writeln!(
         stdout,
         "MPC: {} solves ({} without an active bound), {} fallbacks, {:.1} iterations on average per Clarabel solve. Report: {}",

@@ -14,13 +14,70 @@ use crate::telemetry::stats::{ErrorStats, TrackingErrors, TrackingStats};
 use crate::telemetry::TelemetryRow;
 use serde::Serialize;
 
-/// Settling metrics of a settle step: errors relative to the wanted offset.
+/// Settling metrics of a settle step: errors relative to the wanted offset, per body axis
+/// (written labelled in `summary.json`: `mae: {x_m, y_m, psi_rad}`,
+/// `settling_time_s: {x, y, psi}`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct SettleMetrics {
-    /// Mean absolute error `[x, y, psi]` over the step (m, m, rad).
-    pub mae: [f64; 3],
-    /// Time from the step's start after which each axis stayed within tolerance, s.
-    pub settling_time_s: [Option<f64>; 3],
+    /// Mean absolute camera error over the step.
+    pub mae: AxisMae,
+    /// Time from the step's start after which each axis stayed within tolerance, s (`None`:
+    /// it never did).
+    pub settling_time_s: AxisTimes,
+}
+
+/// A mean absolute error per body axis: `x_e`, `y_e` (m) and `psi_e` (rad).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AxisMae {
+    /// Along the body's x axis (forward), m.
+    pub x_m: f64,
+    /// Along the body's y axis, m.
+    pub y_m: f64,
+    /// Heading, rad.
+    pub psi_rad: f64,
+}
+
+impl AxisMae {
+    /// From `[x, y, psi]`.
+    pub fn from_array(a: [f64; 3]) -> Self {
+        Self {
+            x_m: a[0],
+            y_m: a[1],
+            psi_rad: a[2],
+        }
+    }
+
+    /// As `[x, y, psi]` (m, m, rad), for a loop over the axes.
+    pub fn to_array(self) -> [f64; 3] {
+        [self.x_m, self.y_m, self.psi_rad]
+    }
+}
+
+/// A time per body axis, s (`None` where there is none).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AxisTimes {
+    /// Of `x_e`.
+    pub x: Option<f64>,
+    /// Of `y_e`.
+    pub y: Option<f64>,
+    /// Of `psi_e`.
+    pub psi: Option<f64>,
+}
+
+impl AxisTimes {
+    /// From `[x, y, psi]`.
+    pub fn from_array(a: [Option<f64>; 3]) -> Self {
+        Self {
+            x: a[0],
+            y: a[1],
+            psi: a[2],
+        }
+    }
+
+    /// As `[x, y, psi]`, for a loop over the axes.
+    pub fn to_array(self) -> [Option<f64>; 3] {
+        [self.x, self.y, self.psi]
+    }
 }
 
 /// Metrics of one step.
@@ -152,7 +209,7 @@ fn settle_metrics(samples: &[(f64, [f64; 3])], targets: &SettleTargets) -> Settl
         .flatten();
     }
     SettleMetrics {
-        mae,
-        settling_time_s: settling,
+        mae: AxisMae::from_array(mae),
+        settling_time_s: AxisTimes::from_array(settling),
     }
 }
