@@ -674,3 +674,35 @@ fn resumed_shards_of_a_sweep_keep_their_trials_and_merge_whole() {
     ok(&merge(&[&shards[0], &shards[1]], &merged, &[]));
     assert_eq!(results(&merged), results(&whole));
 }
+
+/// Off a terminal, a campaign's progress is a line per tenth of its trials (not one per
+/// trial), the last naming every trial done; `--quiet` writes none.
+#[test]
+fn progress_off_a_terminal_is_a_line_per_tenth() {
+    let tmp = tempfile::tempdir().unwrap();
+    let campaign = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/indoor-pickup.yaml");
+    let dir = tmp.path().join("out");
+    let started = std::time::Instant::now();
+    let out = quadboat(&[
+        "eval",
+        campaign.to_str().unwrap(),
+        "--trials",
+        "40",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    ok(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| l.contains("trials  success"))
+        .collect();
+    // A tenth is 4 trials; a line is also due every 30 s (a few seconds' run has none).
+    let by_time = started.elapsed().as_secs() as usize / 30;
+    assert!((10..=10 + by_time).contains(&lines.len()), "{err}");
+    let last = lines.last().unwrap().trim_start();
+    assert!(last.starts_with("40/40 trials"), "{err}");
+    let quiet = eval_campaign(&campaign, &tmp.path().join("quiet"), &["--trials", "4"]);
+    ok(&quiet);
+    assert_eq!(String::from_utf8_lossy(&quiet.stderr), "");
+}

@@ -1,6 +1,7 @@
 //! `quadboat eval`: runs a Monte Carlo campaign (or one shard of it) and writes its summary;
 //! `quadboat eval merge` combines shard outputs.
 
+use super::progress::Progress;
 use anyhow::Context;
 use clap::{Args, Subcommand};
 use quadboat::eval::report::{CampaignSummary, TrialStats};
@@ -8,11 +9,9 @@ use quadboat::eval::rerun::{rerun_trial, TrialRef};
 use quadboat::eval::runner::{merge_outputs, run_campaign, CampaignProgress, RunOptions, Shard};
 use quadboat::eval::spec::Campaign;
 use quadboat::telemetry::table::{Align, Table};
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::Mutex;
-use std::time::Instant;
 
 /// Arguments of `quadboat eval`.
 #[derive(Debug, Args)]
@@ -30,8 +29,8 @@ pub struct EvalArgs {
     /// Trials per sweep point, instead of the campaign's.
     #[arg(long)]
     pub trials: Option<u64>,
-    /// Worker threads (default: one per core).
-    #[arg(long, default_value_t = 0)]
+    /// Worker threads, by default one per core of this machine (0: one per core too).
+    #[arg(long, default_value_t = super::output::cores())]
     pub jobs: usize,
     /// Continue the campaign in `--out`, skipping the trials already in its trials.jsonl.
     #[arg(long)]
@@ -111,44 +110,29 @@ fn fmt_duration(s: f64) -> String {
     }
 }
 
-/// Progress on stderr: one rewritten line on a terminal, a line per tenth otherwise.
-struct ProgressLine {
-    start: Instant,
-    terminal: bool,
-    last_tenth: Mutex<usize>,
+/// The plain progress line of a campaign: trials done, success so far, elapsed, ETA.
+fn progress_line(p: &CampaignProgress, elapsed_s: f64) -> String {
+    let ran = p.done - p.resumed;
+    let eta = if ran > 0 {
+        fmt_duration(elapsed_s / ran as f64 * (p.total - p.done) as f64)
+    } else {
+        "-".into()
+    };
+    format!(
+        "{:>7}/{} trials  success {}  elapsed {}  ETA {eta}",
+        p.done,
+        p.total,
+        success_so_far(p),
+        fmt_duration(elapsed_s)
+    )
 }
 
-impl ProgressLine {
-    fn show(&self, p: &CampaignProgress) {
-        let elapsed = self.start.elapsed().as_secs_f64();
-        let ran = p.done - p.resumed;
-        let eta = if ran > 0 {
-            fmt_duration(elapsed / ran as f64 * (p.total - p.done) as f64)
-        } else {
-            "-".into()
-        };
-        let rate = 100.0 * p.successes as f64 / p.done.max(1) as f64;
-        let line = format!(
-            "{:>7}/{} trials  success {rate:5.1} %  elapsed {}  ETA {eta}",
-            p.done,
-            p.total,
-            fmt_duration(elapsed)
-        );
-        let mut err = std::io::stderr().lock();
-        if self.terminal {
-            let _ = write!(err, "\r{line}   ");
-        } else {
-            let tenth = 10 * p.done / p.total.max(1);
-            let mut last = self
-                .last_tenth
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner);
-            if tenth > *last || p.done == p.total {
-                *last = tenth;
-                let _ = writeln!(err, "{line}");
-            }
-        }
-    }
+/// The success rate of the trials finished, `55.0 %`.
+fn success_so_far(p: &CampaignProgress) -> String {
+    format!(
+        "{:5.1} %",
+        100.0 * p.successes as f64 / p.done.max(1) as f64
+    )
 }
 
 fn stats_row(label: String, s: &TrialStats) -> Vec<String> {
@@ -262,27 +246,21 @@ impl EvalArgs {
             shard: self.shard,
             keep_runs: self.keep_runs,
         };
-        let line = ProgressLine {
-            start: Instant::now(),
-            terminal: std::io::stderr().is_terminal(),
-            last_tenth: Mutex::new(0),
-        };
-        let quiet = self.quiet;
+        let progress = Progress::new("trials", true, self.quiet);
         let result = run_campaign(&campaign, &out_dir, &options, &|p| {
-            if !quiet {
-                line.show(p);
-            }
+            let message = format!("success {}", success_so_far(p));
+            progress.set(p.done as u64, p.total as u64, &message, || {
+                progress_line(p, progress.elapsed().as_secs_f64())
+            });
         });
-        if line.terminal && !quiet {
-            eprintln!();
-        }
+        progress.finish();
         let outcome = result.with_context(|| format!("running {}", file.display()))?;
         note_taken_over(outcome.taken_over.as_deref(), &out_dir);
         print_summary(&outcome.summary, &out_dir)?;
         println!(
             "{} trials run now in {:.1} s wall time.",
             outcome.ran,
-            line.start.elapsed().as_secs_f64()
+            progress.elapsed().as_secs_f64()
         );
         Ok(ExitCode::SUCCESS)
     }

@@ -7,6 +7,7 @@ pub mod check;
 pub mod detect;
 pub mod eval;
 pub mod output;
+pub mod progress;
 pub mod record;
 pub mod replay;
 pub mod run;

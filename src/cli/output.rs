@@ -82,6 +82,11 @@ pub fn check_output_dir(option: &str, dir: &Path, existing_files: Existing) -> a
     }
 }
 
+/// This machine's core count, the default of `--jobs` and `--threads` (shown by `--help`).
+pub fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+}
+
 /// `dir` itself when it exists, else its nearest ancestor that does (`.` for a relative
 /// path none of whose parts exist).
 fn nearest_existing(dir: &Path) -> PathBuf {

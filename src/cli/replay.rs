@@ -8,7 +8,7 @@ use quadboat::dataset::open_loop::{settle_decisions, DecisionSample};
 use quadboat::dataset::replay::{replay, FrameRecord, ReplayProgress, ReplaySettings};
 use quadboat::dataset::{open, OpenOptions, TagOption};
 use quadboat::sim::scenario::SimMission;
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -44,8 +44,8 @@ pub struct ReplayArgs {
     /// Quad decimation factor of the detector (1 = full resolution).
     #[arg(long, default_value_t = 2.0)]
     pub decimate: f32,
-    /// Worker threads (0 = one per core).
-    #[arg(long, default_value_t = 0)]
+    /// Worker threads, by default one per core of this machine (0: one per core too).
+    #[arg(long, default_value_t = super::output::cores())]
     pub threads: usize,
     /// A mission whose settle/pickup decision to run open loop on the recorded errors (its
     /// estimator settings are used too).
@@ -297,9 +297,7 @@ impl ReplayArgs {
         let camera = dataset.camera.clone();
         let spec = dataset.spec.clone();
         let expected = dataset.expected_entries;
-        let terminal = std::io::stderr().is_terminal();
-        let quiet = self.quiet;
-        let mut last_line_s = -10.0f64;
+        let progress = super::progress::Progress::new("frames", expected.is_some(), self.quiet);
         let annotate = self.annotate;
         let summary = replay(
             dataset,
@@ -324,22 +322,16 @@ impl ReplayArgs {
                 Ok(())
             },
             |p| {
-                if quiet {
-                    return;
-                }
-                let line = progress_line(p, expected);
-                let mut err = std::io::stderr().lock();
-                if terminal {
-                    let _ = write!(err, "\r{line}   ");
-                } else if p.elapsed_s - last_line_s >= 5.0 {
-                    last_line_s = p.elapsed_s;
-                    let _ = writeln!(err, "{line}");
-                }
+                let rate = p.frames as f64 / p.elapsed_s.max(1e-9);
+                progress.set(
+                    p.done as u64,
+                    expected.unwrap_or(0) as u64,
+                    &format!("{rate:.0} frames/s"),
+                    || progress_line(p, expected),
+                );
             },
         )?;
-        if terminal && !quiet {
-            eprintln!();
-        }
+        progress.finish();
         det_csv.flush()?;
         err_csv.flush()?;
         let decisions = mission.as_ref().map(|m| settle_decisions(m, &samples));
