@@ -563,3 +563,91 @@ fn settle_metrics_are_labelled_in_the_summary_and_the_console_table() {
     assert_eq!(cells[0], "servo", "{row}");
     assert_eq!(cells[2], format!("{:.1}", mae_y * 1000.0), "{row}");
 }
+
+/// The flags `quadboat <command> --help` lists, without `--help` and `--version`.
+fn help_flags(command: &[&str]) -> std::collections::BTreeSet<String> {
+    let mut args = command.to_vec();
+    args.push("--help");
+    let out = crate::support::quadboat(&args);
+    assert!(out.status.success(), "{command:?} --help");
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    text.lines()
+        .skip_while(|l| !l.starts_with("Options:"))
+        .filter_map(|l| {
+            let l = l.trim_start();
+            let l = l
+                .strip_prefix("-h, ")
+                .or_else(|| l.strip_prefix("-V, "))
+                .unwrap_or(l);
+            let flag = l.strip_prefix("--")?.split([' ', '=']).next()?;
+            Some(format!("--{flag}"))
+        })
+        .filter(|f| f != "--help" && f != "--version")
+        .collect()
+}
+
+/// The subcommands `quadboat <command> --help` lists, without `help`.
+fn help_subcommands(command: &[&str]) -> Vec<String> {
+    let mut args = command.to_vec();
+    args.push("--help");
+    let text = String::from_utf8_lossy(&crate::support::quadboat(&args).stdout).into_owned();
+    text.lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| l.split_whitespace().next().map(str::to_string))
+        .filter(|c| c != "help")
+        .collect()
+}
+
+/// The README's command table and clap agree: a row for every command and subcommand, and
+/// each row names exactly the flags its `--help` lists.
+#[test]
+fn the_readme_command_table_matches_the_help() {
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    let table = readme
+        .split("## Commands")
+        .nth(1)
+        .and_then(|s| s.split("\n\n").nth(1))
+        .expect("README has a command table under ## Commands");
+    let mut rows = std::collections::BTreeMap::new();
+    for line in table.lines().filter(|l| l.starts_with("| `quadboat ")) {
+        let usage = line.trim_start_matches("| `").split('`').next().unwrap();
+        let words: Vec<&str> = usage
+            .split_whitespace()
+            .skip(1)
+            .take_while(|w| w.chars().all(|c| c.is_ascii_lowercase()))
+            .collect();
+        let flags: std::collections::BTreeSet<String> = usage
+            .split(|c: char| !(c.is_ascii_alphanumeric() || c == '-'))
+            .filter(|w| w.starts_with("--") && w.len() > 2)
+            .map(str::to_string)
+            .collect();
+        rows.insert(words.join(" "), flags);
+    }
+    let mut commands = Vec::new();
+    for top in help_subcommands(&[]) {
+        let subs = help_subcommands(&[&top]);
+        commands.push(top.clone());
+        commands.extend(subs.into_iter().map(|s| format!("{top} {s}")));
+    }
+    assert!(commands.len() >= 9, "{commands:?}");
+    for command in &commands {
+        let words: Vec<&str> = command.split(' ').collect();
+        let documented = rows.get(command).unwrap_or_else(|| {
+            panic!("README's command table has no row for `quadboat {command}`")
+        });
+        assert_eq!(
+            documented,
+            &help_flags(&words),
+            "`quadboat {command}`: README vs --help"
+        );
+    }
+    assert_eq!(
+        rows.len(),
+        commands.len(),
+        "README rows {:?} vs {commands:?}",
+        rows.keys()
+    );
+}

@@ -39,7 +39,7 @@ pub struct Cli {
 pub enum Command {
     /// Run a YAML mission in the simulator and write its report.
     Run(run::RunArgs),
-    /// Run a Monte Carlo campaign of a mission (or merge shard outputs).
+    /// Run a Monte Carlo campaign of a mission (or merge shard outputs, or rerun one trial).
     Eval(eval::EvalArgs),
     /// Validate mission files without running them.
     Check(check::CheckArgs),
