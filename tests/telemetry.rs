@@ -33,6 +33,8 @@ fn row(time_s: f64, pose: [f64; 3], reference: Option<[f64; 3]>) -> TelemetryRow
         tag_detected: false,
         target_tracked: false,
         target_error_body: None,
+        leg_end_m: None,
+        leg_end_reference_m: None,
     }
 }
 
@@ -457,11 +459,12 @@ fn pool_scene() -> Scene {
             vec![[4.0, 0.5], [4.5, 0.5], [4.5, 1.0], [4.0, 1.0]],
         )],
         discs: vec![("target".into(), [1.0, 5.0], 0.2)],
+        footprint: Vec::new(),
     }
 }
 
 fn all_plots(dir: &Path, rows: &[TelemetryRow], size: PlotSize) {
-    plot_top_view_sized(dir, &pool_scene(), rows, size).unwrap();
+    plot_top_view_sized(dir, &pool_scene(), rows, &[], size).unwrap();
     plot_errors_sized(dir, rows, size).unwrap();
     plot_effort_sized(dir, rows, size).unwrap();
     plot_joints_sized(dir, rows, size).unwrap();
@@ -492,7 +495,7 @@ fn default_size_plots_of_a_long_run() {
     let dir = tempfile::tempdir().unwrap();
     let start = std::time::Instant::now();
     let files = [
-        plot_top_view(dir.path(), &pool_scene(), &rows).unwrap(),
+        plot_top_view(dir.path(), &pool_scene(), &rows, &[]).unwrap(),
         plot_errors(dir.path(), &rows).unwrap(),
         plot_effort(dir.path(), &rows).unwrap(),
         plot_joints(dir.path(), &rows).unwrap(),
@@ -554,7 +557,7 @@ fn top_view_puts_the_path_where_it_is() {
     };
     for (y_m, frac_from_top) in [(3.0, 0.5), (1.5, 0.75), (5.0, 1.0 / 6.0)] {
         let dir = tempfile::tempdir().unwrap();
-        plot_top_view_sized(dir.path(), &scene, &straight_path(y_m), size).unwrap();
+        plot_top_view_sized(dir.path(), &scene, &straight_path(y_m), &[], size).unwrap();
         let img = image::open(dir.path().join("top_view.png"))
             .unwrap()
             .to_rgb8();
@@ -601,7 +604,126 @@ fn empty_runs_still_plot() {
         height_px: 300,
     };
     all_plots(dir.path(), &[], size);
-    plot_top_view_sized(dir.path(), &Scene::default(), &[], size).unwrap();
+    plot_top_view_sized(dir.path(), &Scene::default(), &[], &[], size).unwrap();
     check_files(dir.path(), "top_view", size);
     check_files(dir.path(), "joints", size);
+}
+
+/// Runs a shipped mission into a temporary folder and returns it.
+fn run_shipped(name: &str) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    let mission = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("missions/{name}.yaml"));
+    let out = crate::support::quadboat(&[
+        "run",
+        mission.to_str().unwrap(),
+        "--out",
+        dir.path().join("run").to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(
+        matches!(out.status.code(), Some(0 | 1)),
+        "{name}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    dir
+}
+
+/// The `<text>` contents of an SVG file.
+fn svg_texts(path: &Path) -> Vec<String> {
+    let svg = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|t| {
+            t.split_once('>')
+                .and_then(|(_, rest)| rest.split_once("</text>"))
+        })
+        .map(|(inner, _)| inner.trim().to_string())
+        .collect()
+}
+
+/// The per-experiment figures: a visual step has its camera errors (tolerance band, settling
+/// mark) and detection trace, each time plot labels the steps, the top view of a small step
+/// zooms with the arena inset and labels start and target; a crossbar crash marks its
+/// collision; a leg circle plots its leg end, whose telemetry columns give the summary's
+/// leg-end error.
+#[test]
+fn each_experiment_draws_its_own_figures() {
+    let step = run_shipped("visual-step-x");
+    let run = step.path().join("run");
+    for stem in ["camera_errors", "detection", "top_view", "errors", "effort"] {
+        assert!(run.join(format!("{stem}.svg")).is_file(), "{stem}");
+        assert!(run.join(format!("{stem}.png")).is_file(), "{stem}");
+    }
+    let camera = svg_texts(&run.join("camera_errors.svg"));
+    assert!(camera.iter().any(|t| t == "tolerance"), "{camera:?}");
+    assert!(
+        camera.iter().any(|t| t.starts_with("settled ")),
+        "{camera:?}"
+    );
+    assert!(
+        camera.iter().any(|t| t == "servo"),
+        "step label: {camera:?}"
+    );
+    let top = svg_texts(&run.join("top_view.svg"));
+    assert!(top.iter().any(|t| t.contains("zoomed")), "{top:?}");
+    assert!(top.iter().any(|t| t == "start"), "{top:?}");
+    assert!(top.iter().any(|t| t.starts_with("target ")), "{top:?}");
+
+    let pickup = run_shipped("pickup-indoor");
+    let errors = svg_texts(&pickup.path().join("run/effort.svg"));
+    for name in ["approach", "settle", "pickup", "transport"] {
+        assert!(
+            errors.iter().any(|t| t == name),
+            "{name} not labelled: {errors:?}"
+        );
+    }
+
+    let crash = run_shipped("crossbar-fail");
+    let top = svg_texts(&crash.path().join("run/top_view.svg"));
+    assert!(top.iter().any(|t| t == "collision"), "{top:?}");
+
+    let leg = run_shipped("leg-circle-x0z0");
+    let run = leg.path().join("run");
+    assert!(run.join("leg_end.svg").is_file());
+    let csv = std::fs::read_to_string(run.join("telemetry.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| {
+        header
+            .iter()
+            .position(|h| *h == n)
+            .unwrap_or_else(|| panic!("{n}"))
+    };
+    let (end, reference) = (col("leg_end_x_m"), col("leg_ref_x_m"));
+    let errors: Vec<f64> = lines
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|f| !f[end].is_empty())
+        .map(|f| {
+            (0..3)
+                .map(|k| {
+                    f[end + k].parse::<f64>().unwrap() - f[reference + k].parse::<f64>().unwrap()
+                })
+                .map(|d| d * d)
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    let step = summary["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["metrics"]["leg_tracking_error_m"].is_object())
+        .expect("a leg_track step");
+    let mean = step["metrics"]["leg_tracking_error_m"]["mean"]
+        .as_f64()
+        .unwrap();
+    let from_csv = errors.iter().sum::<f64>() / errors.len() as f64;
+    // Six decimals per coordinate: each distance within sqrt(3) * 5e-7 m of the true one.
+    assert!(
+        (mean - from_csv).abs() <= 1e-6,
+        "{mean} vs {from_csv} over {} rows",
+        errors.len()
+    );
 }

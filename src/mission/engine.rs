@@ -55,6 +55,19 @@ pub struct Engine<'a> {
     pub events: Vec<Event>,
     /// Leg-end tracking errors `(time_s, step, error_m)` of `leg_track` steps.
     pub leg_errors: Vec<(f64, String, f64)>,
+    /// This tick's leg end and its reference, while a `leg_track` step tracks one (taken
+    /// into the tick's telemetry row).
+    pub leg_end: Option<LegEndSample>,
+}
+
+/// A tracked leg end and where it should be, in that leg's base frame (`{B_i}` of the leg
+/// kinematics), m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegEndSample {
+    /// Where the leg end is, from the joint encoders.
+    pub measured_m: [f64; 3],
+    /// Where the step wants it.
+    pub reference_m: [f64; 3],
 }
 
 impl<'a> Engine<'a> {
@@ -82,6 +95,7 @@ impl<'a> Engine<'a> {
             release_payload: false,
             events: Vec::new(),
             leg_errors: Vec::new(),
+            leg_end: None,
         }
     }
 

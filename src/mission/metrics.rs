@@ -16,19 +16,25 @@ use serde::Serialize;
 
 /// Settling metrics of a settle step: errors relative to the wanted offset, per body axis
 /// (written labelled in `summary.json`: `mae: {x_m, y_m, psi_rad}`,
-/// `settling_time_s: {x, y, psi}`).
+/// `settling_time_s: {x, y, psi}`), with what they were scored against.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct SettleMetrics {
+    /// When the scored run of the step started (a retry's start), s of mission time.
+    pub started_s: f64,
+    /// The wanted camera error: the tag's offset from the camera centre (`psi_rad` 0).
+    pub offset: AxisValues,
+    /// The tolerance on each axis around the offset.
+    pub tolerance: AxisValues,
     /// Mean absolute camera error over the step.
-    pub mae: AxisMae,
+    pub mae: AxisValues,
     /// Time from the step's start after which each axis stayed within tolerance, s (`None`:
     /// it never did).
     pub settling_time_s: AxisTimes,
 }
 
-/// A mean absolute error per body axis: `x_e`, `y_e` (m) and `psi_e` (rad).
+/// A value per body axis of the camera error: `x_e`, `y_e` (m) and `psi_e` (rad).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct AxisMae {
+pub struct AxisValues {
     /// Along the body's x axis (forward), m.
     pub x_m: f64,
     /// Along the body's y axis, m.
@@ -37,7 +43,7 @@ pub struct AxisMae {
     pub psi_rad: f64,
 }
 
-impl AxisMae {
+impl AxisValues {
     /// From `[x, y, psi]`.
     pub fn from_array(a: [f64; 3]) -> Self {
         Self {
@@ -169,7 +175,7 @@ impl MetricsRecorder {
     /// finished), against `targets`.
     pub fn settle(&self, index: usize, started: SimTime, targets: &SettleTargets) -> SettleMetrics {
         let Some(Samples::Camera(samples)) = self.samples.get(index) else {
-            return settle_metrics(&[], targets);
+            return settle_metrics(&[], targets, started.as_secs_f64());
         };
         let t0 = started.as_secs_f64();
         let offset = targets.offset;
@@ -177,7 +183,7 @@ impl MetricsRecorder {
             .iter()
             .map(|(t, e)| (t - t0, [e[0] - offset[0], e[1] - offset[1], e[2]]))
             .collect();
-        settle_metrics(&relative, targets)
+        settle_metrics(&relative, targets, t0)
     }
 
     /// The tracking statistics of step `index` (track steps with a reference sample).
@@ -189,8 +195,13 @@ impl MetricsRecorder {
     }
 }
 
-/// MAE and settling time of each axis of `samples` (time from the step's start, error).
-fn settle_metrics(samples: &[(f64, [f64; 3])], targets: &SettleTargets) -> SettleMetrics {
+/// MAE and settling time of each axis of `samples` (time from the step's start at
+/// `started_s`, error).
+fn settle_metrics(
+    samples: &[(f64, [f64; 3])],
+    targets: &SettleTargets,
+    started_s: f64,
+) -> SettleMetrics {
     let times: Vec<f64> = samples.iter().map(|s| s.0).collect();
     let mut mae = [0.0; 3];
     let mut settling = [None; 3];
@@ -209,7 +220,10 @@ fn settle_metrics(samples: &[(f64, [f64; 3])], targets: &SettleTargets) -> Settl
         .flatten();
     }
     SettleMetrics {
-        mae: AxisMae::from_array(mae),
+        started_s,
+        offset: AxisValues::from_array([targets.offset[0], targets.offset[1], 0.0]),
+        tolerance: AxisValues::from_array(targets.tolerance),
+        mae: AxisValues::from_array(mae),
         settling_time_s: AxisTimes::from_array(settling),
     }
 }

@@ -4,6 +4,8 @@
 pub use crate::mission::metrics::StepMetrics;
 use crate::mission::runner::{FailureReason, MpcRunStats, Outcome, RunOutput};
 use crate::telemetry::plot::{plot_effort, plot_errors, plot_joints, plot_top_view, PlotError};
+use crate::telemetry::plot_leg::plot_leg_end;
+use crate::telemetry::plot_vision::{plot_camera_errors, plot_detection, SettleBand};
 use crate::telemetry::writer::{write_json, RunRecorder, WriteError};
 use crate::telemetry::TelemetryRow;
 use serde::Serialize;
@@ -121,6 +123,20 @@ pub fn write_report(
     finish_report(recorder, out)
 }
 
+/// Each finished settle step's band and settling marks for the camera-error plot.
+fn settle_bands(out: &RunOutput) -> Vec<SettleBand> {
+    out.settle
+        .iter()
+        .map(|(step, m)| SettleBand {
+            step: step.clone(),
+            started_s: m.started_s,
+            wanted: m.offset.to_array(),
+            tolerance: m.tolerance.to_array(),
+            settling_time_s: m.settling_time_s.to_array(),
+        })
+        .collect()
+}
+
 /// Completes the report of a run that streamed into `recorder` (its sink): flushes the
 /// telemetry and events, then writes the summary and the plots. Returns the summary and the
 /// files written.
@@ -145,7 +161,7 @@ pub fn finish_report(
     files.push(dir.join("telemetry.csv"));
     files.push(dir.join("events.jsonl"));
     let mut plots = vec![
-        plot_top_view(&dir, &out.scene, rows)?,
+        plot_top_view(&dir, &out.scene, rows, &out.events)?,
         plot_errors(&dir, rows)?,
         plot_effort(&dir, rows)?,
     ];
@@ -160,6 +176,15 @@ pub fn finish_report(
     });
     if legs_moved {
         plots.push(plot_joints(&dir, rows)?);
+    }
+    if let Some(p) = plot_leg_end(&dir, rows)? {
+        plots.push(p);
+    }
+    if rows.iter().any(|r| r.target_error_body.is_some()) {
+        plots.push(plot_camera_errors(&dir, rows, &settle_bands(out))?);
+    }
+    if rows.iter().any(|r| r.tag_detected || r.target_tracked) {
+        plots.push(plot_detection(&dir, rows)?);
     }
     for p in plots {
         files.push(p.png);

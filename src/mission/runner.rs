@@ -533,6 +533,7 @@ impl<P: Plant> Run<'_, P> {
         progress: &mut impl FnMut(&Progress),
     ) {
         let now = self.now;
+        let leg_end = self.engine.leg_end.take();
         let e = &self.engine;
         let pose = e.pose();
         let step = &self.spec.steps[self.step_index];
@@ -568,6 +569,8 @@ impl<P: Plant> Run<'_, P> {
             tag_detected: frame.is_some_and(|f| f.detected),
             target_tracked: tracked.is_some(),
             target_error_body: tracked.map(|t| body_error(&t.error, &pose).into()),
+            leg_end_m: leg_end.map(|l| l.measured_m),
+            leg_end_reference_m: leg_end.map(|l| l.reference_m),
         };
         if now >= self.next_progress {
             self.next_progress = self.next_progress.after(Period(1_000_000_000));

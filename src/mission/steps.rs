@@ -479,7 +479,12 @@ impl Step for LegTrack {
             + self.axes.0 * (self.radius_m * phase.cos())
             + self.axes.1 * (self.radius_m * phase.sin());
         let vehicle = engine.vehicle;
-        let err = (lep_leg0(&vehicle.leg, &measured) - target_leg0).norm();
+        let measured_leg0 = lep_leg0(&vehicle.leg, &measured);
+        let err = (measured_leg0 - target_leg0).norm();
+        engine.leg_end = Some(crate::mission::engine::LegEndSample {
+            measured_m: measured_leg0.into(),
+            reference_m: target_leg0.into(),
+        });
         engine
             .leg_errors
             .push((now.as_secs_f64(), name.to_string(), err));

@@ -250,6 +250,14 @@ pub fn scene_of(world: &WorldSpec) -> Scene {
     scene
 }
 
+/// The body's and hulls' plan-view boxes of `footprint` as polygons in the body frame.
+fn footprint_outline(footprint: &crate::sim::world::VehicleFootprint) -> Vec<Vec<[f64; 2]>> {
+    std::iter::once(&footprint.body)
+        .chain(&footprint.hulls)
+        .map(|b| b.corners().map(|c| [c.x, c.y]).to_vec())
+        .collect()
+}
+
 /// The simulated plant of `spec` with its sensor faults, and where the run starts.
 ///
 /// # Errors
@@ -268,12 +276,16 @@ pub fn build(
     let plant = FaultyPlant::new(plant, spec.faults.clone(), seed ^ FAULT_SEED)
         .with_latency(Stream::Camera, realism.camera_latency_s)
         .with_latency(Stream::PoseFix, realism.pose_fix_latency_s);
+    let scene = Scene {
+        footprint: footprint_outline(&crate::sim::plant::footprint(&vehicle, &posture)),
+        ..scene_of(&file.scenario.world)
+    };
     let start = RunStart {
         vehicle,
         pose,
         posture,
         seed,
-        scene: scene_of(&file.scenario.world),
+        scene,
     };
     Ok((plant, start))
 }

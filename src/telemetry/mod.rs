@@ -1,8 +1,11 @@
 //! Output for people and machines: terminal tables, the sink a run streams its telemetry
 //! into, the run recorder with its CSV and JSON Lines files, summary JSON, the statistics of
-//! the paper's error table, and the paper's plots as PNG and SVG.
+//! the paper's error table, and the paper's plots as PNG and SVG with the camera's own
+//! ([`plot_vision`]) and the leg end's ([`plot_leg`]).
 
 pub mod plot;
+pub mod plot_leg;
+pub mod plot_vision;
 pub mod record;
 pub mod sink;
 pub mod stats;

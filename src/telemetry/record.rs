@@ -5,7 +5,7 @@ use serde::Serialize;
 
 /// One control tick's values. Units in the names; frames: pose and reference in the
 /// inertial frame, errors and velocities in the body frame.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct TelemetryRow {
     /// Simulated time, s.
     pub time_s: f64,
@@ -35,6 +35,11 @@ pub struct TelemetryRow {
     pub target_tracked: bool,
     /// Camera-derived body-frame error to the target `[x_e, y_e, psi_e]`, when tracked.
     pub target_error_body: Option<[f64; 3]>,
+    /// The tracked leg end `[x, y, z]` in its leg's base frame, m, while a `leg_track` step
+    /// runs its circle.
+    pub leg_end_m: Option<[f64; 3]>,
+    /// Where that leg end should be, same frame, m.
+    pub leg_end_reference_m: Option<[f64; 3]>,
 }
 
 /// What happened at an [`Event`]; written in snake case (`step_started`, ...).
@@ -137,4 +142,7 @@ pub struct Scene {
     pub polygons: Vec<(String, Vec<[f64; 2]>)>,
     /// Discs (targets) as `(label, [x, y], radius)`.
     pub discs: Vec<(String, [f64; 2], f64)>,
+    /// The vehicle's outline in plan view at its start posture: closed polygons (the body
+    /// and each hull) in the body frame, m; drawn along the path at intervals.
+    pub footprint: Vec<Vec<[f64; 2]>>,
 }

@@ -24,7 +24,7 @@ pub const EVENTS_JSONL: &str = "events.jsonl";
 ///
 /// Optional triples (`ref_*`, `err_*`, `target_*`) are empty cells when absent; the two flags
 /// are `1` or `0`. Leg `j` (1..4) has the joints `hee, hfe, kfe, aee` of the paper's D-H table.
-pub const TELEMETRY_COLUMNS: [&str; 49] = [
+pub const TELEMETRY_COLUMNS: [&str; 55] = [
     "time_s",
     "step",
     "x_m",
@@ -74,6 +74,12 @@ pub const TELEMETRY_COLUMNS: [&str; 49] = [
     "target_ex_m",
     "target_ey_m",
     "target_epsi_rad",
+    "leg_end_x_m",
+    "leg_end_y_m",
+    "leg_end_z_m",
+    "leg_ref_x_m",
+    "leg_ref_y_m",
+    "leg_ref_z_m",
 ];
 
 const COLUMN_COUNT: usize = TELEMETRY_COLUMNS.len();
@@ -340,6 +346,8 @@ fn row_cells(row: &TelemetryRow, cells: &mut Vec<String>) {
     cells.push(if row.tag_detected { "1" } else { "0" }.to_string());
     cells.push(if row.target_tracked { "1" } else { "0" }.to_string());
     push_opt3(cells, row.target_error_body);
+    push_opt3(cells, row.leg_end_m);
+    push_opt3(cells, row.leg_end_reference_m);
 }
 
 /// Writes `value` as pretty JSON with a trailing newline to `dir/name` (`name` is the whole
@@ -396,6 +404,8 @@ mod tests {
             tag_detected: true,
             target_tracked: false,
             target_error_body: None,
+            leg_end_m: None,
+            leg_end_reference_m: None,
         }
     }
 
