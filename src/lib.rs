@@ -52,5 +52,21 @@ pub mod mission;
 pub mod model;
 pub mod perception;
 pub mod plant;
+pub mod report;
 pub mod sim;
 pub mod telemetry;
+
+/// The crate version (Cargo.toml).
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// The git commit the crate was built from (`git rev-parse --short HEAD`, with `-dirty` when
+/// tracked files differed from it; `unknown` outside a git checkout; see `build.rs`).
+pub const GIT_COMMIT: &str = env!("QUADBOAT_GIT_COMMIT");
+
+/// The version and commit as the reports and `quadboat --version` show them.
+pub const VERSION_LINE: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (commit ",
+    env!("QUADBOAT_GIT_COMMIT"),
+    ")"
+);

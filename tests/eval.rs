@@ -573,7 +573,12 @@ fn keep_runs_writes_each_trials_report_and_the_campaign_report_has_its_tables_an
         report.contains(&format!("| 2 | {successes} | {rate} |")),
         "{report}"
     );
-    assert!(report.contains("`steps[0].approach.speed_mps`"), "{report}");
+    assert!(
+        report.contains(
+            "| steps[0].approach.speed_mps | steps[0].approach.speed_mps | sweep over 0.1, 0.25 |"
+        ),
+        "{report}"
+    );
     for stem in ["success_rate"]
         .into_iter()
         .chain((successes > 0).then_some("completion_time"))

@@ -101,7 +101,12 @@ fn same_seed_gives_the_same_report_bytes() {
         let out = run_sim(&spec, None);
         write_report(d.path(), &out, &out.rows).unwrap();
     }
-    for f in ["summary.json", "telemetry.csv", "events.jsonl"] {
+    for f in [
+        "summary.json",
+        "telemetry.csv",
+        "events.jsonl",
+        "report.html",
+    ] {
         let a = std::fs::read(dirs[0].path().join(f)).unwrap();
         let b = std::fs::read(dirs[1].path().join(f)).unwrap();
         assert!(!a.is_empty());
@@ -160,6 +165,7 @@ fn a_run_streams_each_row_and_event_as_it_happens() {
         "telemetry.csv",
         "events.jsonl",
         "top_view.svg",
+        "report.html",
     ] {
         let x = std::fs::read(a.path().join(f)).unwrap();
         assert!(!x.is_empty(), "{f}");

@@ -239,6 +239,17 @@ pub fn run_sim(file: &quadboat::sim::scenario::SimMission, seed: Option<u64>) ->
     Ran { out, rows }
 }
 
+/// The Python of the test environment (`.venv`, made by scripts/setup).
+pub fn venv_python() -> PathBuf {
+    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.venv/bin/python"));
+    assert!(
+        p.exists(),
+        "{} is missing: run scripts/setup (it makes the Python environment the tests use)",
+        p.display()
+    );
+    p
+}
+
 #[cfg(test)]
 mod testdata_resolver {
     use super::*;

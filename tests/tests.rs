@@ -14,6 +14,7 @@ mod mpc;
 mod perception;
 mod realism;
 mod replay;
+mod report_html;
 mod sim;
 mod support;
 mod telemetry;

@@ -17,12 +17,7 @@ pub const EXIT_BAD_INPUT: u8 = 2;
 
 /// What `quadboat --version` prints after the name: the version in Cargo.toml and the git
 /// commit the binary was built from (`unknown` outside a git checkout; see `build.rs`).
-pub const VERSION: &str = concat!(
-    env!("CARGO_PKG_VERSION"),
-    " (commit ",
-    env!("QUADBOAT_GIT_COMMIT"),
-    ")"
-);
+pub const VERSION: &str = quadboat::VERSION_LINE;
 
 /// QuadBoat: mission engine, simulator and evaluation tools for a quadruped surface vehicle.
 #[derive(Debug, Parser)]

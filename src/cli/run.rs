@@ -2,11 +2,10 @@
 
 use anyhow::Context;
 use clap::Args;
-use quadboat::mission::report::{finish_report, Summary};
+use quadboat::mission::report::{finish_report, steps_table, Summary};
 use quadboat::mission::runner::Outcome;
 use quadboat::mission::runner::{run, Progress};
 use quadboat::sim::scenario::{build, SimMission};
-use quadboat::telemetry::table::{Align, Table};
 use quadboat::telemetry::RunRecorder;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -142,34 +141,7 @@ fn print_summary(summary: &Summary, out_dir: &Path) -> anyhow::Result<()> {
             .as_ref()
             .map_or(String::new(), |d| format!(": {d}"))
     )?;
-    let mut t = Table::new(&[
-        ("step", Align::Left),
-        ("kind", Align::Left),
-        ("outcome", Align::Left),
-        ("time s", Align::Right),
-        ("retries", Align::Right),
-        ("dist MAE mm", Align::Right),
-        ("dist max mm", Align::Right),
-        ("heading MAE rad", Align::Right),
-    ]);
-    for s in &summary.steps {
-        let tr = s.metrics.tracking.as_ref();
-        let leg = s.metrics.leg_tracking_error_m.as_ref();
-        t.row([
-            s.name.clone(),
-            s.kind.clone(),
-            format!("{:?}", s.outcome).to_lowercase(),
-            format!("{:.1}", s.duration_s),
-            s.retries.to_string(),
-            tr.map(|x| x.distance_mae_m)
-                .or(leg.map(|l| l.mean))
-                .map_or(String::new(), |v| format!("{:.2}", v * 1000.0)),
-            tr.map(|x| x.distance_error_m.max)
-                .or(leg.map(|l| l.max))
-                .map_or(String::new(), |v| format!("{:.2}", v * 1000.0)),
-            tr.map_or(String::new(), |x| format!("{:.4}", x.heading_mae_rad)),
-        ]);
-    }
+    let t = steps_table(summary);
     writeln!(stdout, "{t}")?;
     writeln!(
         stdout,

@@ -1,17 +1,23 @@
 //! A campaign's reports, computed from its trial records sorted by trial: `summary.json`
 //! (overall and per sweep point: trials, successes, success rate, Wilson 95 % interval,
-//! completion times, failure causes), `report.md` with the tables, and the plots (success rate
-//! against the swept parameter with its interval band, the completion-time histogram, the
-//! failure causes) as PNG and SVG.
+//! completion times, failure causes), the plots (success rate against the swept parameter
+//! with its interval band and each point's trial count, the completion-time histogram, the
+//! failure causes) as PNG and SVG, and the same tables twice: `report.md` for terminals and
+//! diffs, `report.html` with the plots inline. Each table is built once, as a [`Table`], and
+//! rendered as Markdown and as HTML.
 
 use crate::eval::record::{StepOutcome, TrialRecord};
-use crate::eval::spec::Campaign;
+use crate::eval::sample::Distribution;
+use crate::eval::spec::{resolve_alias, Campaign};
 use crate::eval::stats::{wilson_interval, TimeStats, Z95};
+use crate::mission::runner::FailureReason;
+use crate::report::campaign::write_campaign_page;
 use crate::telemetry::plot::{
-    padded, render, text, tick_decimals, tick_label, Figure, PlotError, PlotSize, FONT, LABEL_PX,
-    MARGIN_PX, SERIES, TITLE_PX, X_LABEL_AREA_PX, Y_LABEL_AREA_PX,
+    padded, render, text, tick_decimals, tick_label, Figure, PlotError, PlotFiles, PlotSize, FONT,
+    LABEL_PX, MARGIN_PX, SERIES, TITLE_PX, X_LABEL_AREA_PX, Y_LABEL_AREA_PX,
 };
-use crate::telemetry::writer::{write_json, WriteError};
+use crate::telemetry::table::{Align, Table};
+use crate::telemetry::writer::{write_json, write_text, WriteError};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::Serialize;
@@ -63,6 +69,9 @@ pub struct TrialStats {
     pub failures: BTreeMap<String, u64>,
     /// Failed trials by the step that ended them (the first failed step in mission order).
     pub failed_steps: BTreeMap<String, u64>,
+    /// Failed trials by [`failure_cause`] (reports only; not in `summary.json`).
+    #[serde(skip)]
+    pub causes: BTreeMap<String, u64>,
     /// Per-step times, in mission order.
     pub steps: Vec<StepTimes>,
 }
@@ -80,7 +89,9 @@ impl TrialStats {
             .collect();
         let mut failures = BTreeMap::new();
         let mut failed_steps = BTreeMap::new();
+        let mut causes = BTreeMap::new();
         for r in records.iter().filter(|r| !r.success()) {
+            *causes.entry(failure_cause(r)).or_insert(0) += 1;
             let reason = r
                 .failure_reason
                 .map_or("unknown", |f| f.as_str())
@@ -132,9 +143,42 @@ impl TrialStats {
             completion_time_s: TimeStats::of(&times),
             failures,
             failed_steps,
+            causes,
             steps,
         }
     }
+}
+
+/// What ended a failed trial, for the reports: its failure reason, except that for
+/// `step_failed` the word the failed step's message starts with (`capture_missed`,
+/// `tag_lost`, `tag_not_found`, `failsafe`, ...) is shown instead, and the step that ended
+/// the mission follows in parentheses: `capture_missed (lift)`, `step_timeout (approach)`.
+pub fn failure_cause(r: &TrialRecord) -> String {
+    let reason = r.failure_reason.map_or("unknown", |f| f.as_str());
+    let detail = r.failure_detail.as_deref().unwrap_or_default();
+    // The detail of a step's failure is `step <name>: <message>`; the longest step name
+    // that fits is the step's (a name may itself hold `: `).
+    let ended = r
+        .steps
+        .iter()
+        .filter_map(|s| {
+            let message = detail.strip_prefix(&format!("step {}: ", s.name))?;
+            Some((s.name.as_str(), message))
+        })
+        .max_by_key(|(name, _)| name.len());
+    let step = ended.map(|(name, _)| name).or_else(|| {
+        r.steps
+            .iter()
+            .find(|s| s.outcome == StepOutcome::Failure)
+            .map(|s| s.name.as_str())
+    });
+    let word = ended
+        .filter(|_| r.failure_reason == Some(FailureReason::StepFailed))
+        .and_then(|(_, message)| message.split_once(':'))
+        .map(|(w, _)| w)
+        .filter(|w| !w.is_empty() && w.chars().all(|c| c.is_ascii_lowercase() || c == '_'));
+    let cause = word.unwrap_or(reason);
+    step.map_or(cause.to_string(), |s| format!("{cause} ({s})"))
 }
 
 /// One sweep point.
@@ -271,8 +315,8 @@ pub fn write_partial_reports(
     let mut plots = Vec::new();
     if let Some(sweep) = &summary.sweep {
         if let Some(figure) = SuccessCurve::new(campaign, sweep) {
-            render(dir, "success_rate", PlotSize::default(), &figure)?;
-            plots.push(("Success rate against the swept parameter", "success_rate"));
+            let files = render(dir, "success_rate", PlotSize::default(), &figure)?;
+            plots.push(("Success rate against the swept parameter", files));
         }
     }
     let times: Vec<f64> = records
@@ -281,32 +325,24 @@ pub fn write_partial_reports(
         .map(|r| r.duration_s)
         .collect();
     if !times.is_empty() {
-        render(
-            dir,
-            "completion_time",
-            PlotSize::default(),
-            &Histogram { samples: times },
-        )?;
-        plots.push((
-            "Completion time of the successful trials",
-            "completion_time",
-        ));
+        let figure = Histogram { samples: times };
+        let files = render(dir, "completion_time", PlotSize::default(), &figure)?;
+        plots.push(("Completion time of the successful trials", files));
     }
-    if !summary.overall.failures.is_empty() {
+    if !summary.overall.causes.is_empty() {
         let bars = Bars {
             bars: summary
                 .overall
-                .failures
+                .causes
                 .iter()
                 .map(|(k, v)| (k.clone(), *v as f64))
                 .collect(),
         };
-        render(dir, "failures", PlotSize::default(), &bars)?;
-        plots.push(("Failure causes", "failures"));
+        let files = render(dir, "failures", PlotSize::default(), &bars)?;
+        plots.push(("Failure causes", files));
     }
-    let md = markdown(&summary, &plots);
-    let path = dir.join("report.md");
-    std::fs::write(&path, md).map_err(|source| WriteError::Io { path, source })?;
+    write_text(dir, "report.md", &markdown(&summary, campaign, &plots))?;
+    write_campaign_page(dir, &summary, campaign, &plots)?;
     Ok(summary)
 }
 
@@ -328,145 +364,290 @@ fn times(t: Option<TimeStats>) -> [String; 3] {
     })
 }
 
-fn markdown(s: &CampaignSummary, plots: &[(&str, &str)]) -> String {
-    let mut md = String::new();
-    let _ = writeln!(md, "# Campaign `{}`\n", s.campaign);
-    let _ = writeln!(
-        md,
-        "Mission `{}`, perception `{}`, campaign seed {}. Intervals are Wilson score 95 %.\n",
-        s.mission, s.perception, s.seed
-    );
-    if let Some(p) = &s.partial {
-        partial_note(&mut md, p);
-    }
-    let _ = writeln!(md, "## Overall\n");
-    let _ = writeln!(
-        md,
-        "| trials | successes | success rate | 95 % CI | mean time s | median s | p90 s |"
-    );
-    let _ = writeln!(md, "|---:|---:|---:|---:|---:|---:|---:|");
-    let o = &s.overall;
-    let [mean, median, p90] = times(o.completion_time_s);
-    let _ = writeln!(
-        md,
-        "| {} | {} | {} | {} | {mean} | {median} | {p90} |\n",
-        o.trials,
-        o.successes,
-        pct(o.success_rate),
-        ci(o.ci95)
-    );
-    if let Some(sweep) = &s.sweep {
-        sweep_table(&mut md, sweep);
-    }
-    failure_tables(&mut md, o);
-    let _ = writeln!(md, "## Steps\n");
-    let _ = writeln!(
-        md,
-        "| step | trials | failures | mean s | median s | p90 s |\n|---|---:|---:|---:|---:|---:|"
-    );
-    for st in &o.steps {
-        let [mean, median, p90] = times(st.duration_s);
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {mean} | {median} | {p90} |",
-            st.name, st.trials, st.failures
-        );
-    }
-    let _ = writeln!(md);
-    if !plots.is_empty() {
-        let _ = writeln!(md, "## Plots\n");
-        for (title, stem) in plots {
-            let _ = writeln!(md, "![{title}]({stem}.png) ([SVG]({stem}.svg))\n");
-        }
-    }
-    md
+/// A plot of the campaign: its caption and files.
+pub type CampaignPlot = (&'static str, PlotFiles);
+
+/// The line under the title: mission, perception, seed, campaign hash and tool version.
+pub fn campaign_facts(s: &CampaignSummary, campaign: &Campaign) -> String {
+    format!(
+        "Mission {}, perception {}, campaign seed {}, campaign hash {}; quadboat {}. \
+         Intervals are Wilson score 95 %.",
+        s.mission,
+        s.perception,
+        s.seed,
+        campaign.hash(),
+        crate::VERSION_LINE
+    )
 }
 
-/// The note of a partial merge: how many trials are missing, and which shards.
-fn partial_note(md: &mut String, p: &Partial) {
+/// The note of a partial merge, after its `Partial:` label: how many trials are missing,
+/// and which shards.
+pub fn partial_text(p: &Partial) -> String {
     let shards = if p.missing_shards.is_empty() {
         String::new()
     } else {
         format!(" (shards {} not merged)", p.missing_shards.join(", "))
     };
-    let _ = writeln!(
-        md,
-        "**Partial:** {} of the campaign's {} trials are missing{shards}; every figure \
-         below is of the trials present.\n",
+    format!(
+        "{} of the campaign's {} trials are missing{shards}; every figure below is of the \
+         trials present.",
         p.missing_trials, p.of_trials
-    );
+    )
 }
 
-/// The table of sweep points: the swept values, then each point's statistics.
-fn sweep_table(md: &mut String, sweep: &SweepSummary) {
-    let _ = writeln!(md, "## Per sweep point\n");
-    let head: String = sweep
+/// The varied parameters: each drawn parameter with its distribution, then each swept one
+/// with its grid values.
+pub fn parameters_table(campaign: &Campaign) -> Table {
+    let mut t = Table::new(&[
+        ("parameter", Align::Left),
+        ("mission path", Align::Left),
+        ("varied by", Align::Left),
+    ]);
+    for (p, d) in campaign.spec.parameters.iter().zip(&campaign.distributions) {
+        t.row([
+            p.path.clone(),
+            resolve_alias(&p.path).to_string(),
+            describe(d),
+        ]);
+    }
+    for s in &campaign.spec.sweep {
+        let values: Vec<String> = s.values.iter().map(value_text).collect();
+        t.row([
+            s.path.clone(),
+            resolve_alias(&s.path).to_string(),
+            format!("sweep over {}", values.join(", ")),
+        ]);
+    }
+    t
+}
+
+/// A YAML value as compact JSON text.
+fn value_text(v: &serde_yaml::Value) -> String {
+    serde_json::to_string(v).unwrap_or_default()
+}
+
+/// A distribution in words.
+fn describe(d: &Distribution) -> String {
+    match d {
+        Distribution::Fixed(v) => format!("fixed at {}", value_text(v)),
+        Distribution::Uniform { low, high } => format!("uniform on [{low}, {high}]"),
+        Distribution::Normal { mean, sd, min, max } => {
+            let bounds = match (min, max) {
+                (None, None) => String::new(),
+                (lo, hi) => format!(
+                    ", truncated to [{}, {}]",
+                    lo.map_or("-inf".to_string(), |v| v.to_string()),
+                    hi.map_or("inf".to_string(), |v| v.to_string())
+                ),
+            };
+            format!("normal, mean {mean}, sd {sd}{bounds}")
+        }
+        Distribution::Choice { values, weights } => {
+            let values: Vec<String> = values.iter().map(value_text).collect();
+            let weights = weights
+                .as_ref()
+                .map_or(" (equal weights)".to_string(), |w| {
+                    let w: Vec<String> = w.iter().map(f64::to_string).collect();
+                    format!(" weighted {}", w.join(", "))
+                });
+            format!("choice of {}{weights}", values.join(", "))
+        }
+    }
+}
+
+/// The statistics columns shared by the overall and the per-point tables.
+const STATS_COLUMNS: [(&str, Align); 7] = [
+    ("trials", Align::Right),
+    ("successes", Align::Right),
+    ("success rate", Align::Right),
+    ("95 % CI", Align::Right),
+    ("mean time s", Align::Right),
+    ("median s", Align::Right),
+    ("p90 s", Align::Right),
+];
+
+/// The cells of [`STATS_COLUMNS`] for `o`.
+fn stats_cells(o: &TrialStats) -> Vec<String> {
+    let [mean, median, p90] = times(o.completion_time_s);
+    vec![
+        o.trials.to_string(),
+        o.successes.to_string(),
+        pct(o.success_rate),
+        ci(o.ci95),
+        mean,
+        median,
+        p90,
+    ]
+}
+
+/// Failed trials by cause, most first (ties by name): `capture_missed (lift) 3, ...`.
+fn causes_text(causes: &BTreeMap<String, u64>) -> String {
+    let mut v: Vec<(&String, &u64)> = causes.iter().collect();
+    v.sort_by(|a, b| b.1.cmp(a.1).then(a.0.cmp(b.0)));
+    v.iter()
+        .map(|(k, n)| format!("{k} {n}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The whole campaign's row, labelled as pooled over the sweep points when there are some.
+pub fn overall_table(s: &CampaignSummary) -> Table {
+    let mut columns = vec![("trials of", Align::Left)];
+    columns.extend(STATS_COLUMNS);
+    columns.push(("failures by cause", Align::Left));
+    let mut t = Table::new(&columns);
+    let label = match &s.sweep {
+        Some(sweep) => format!("all, pooled over the {} sweep points", sweep.points.len()),
+        None => "all".to_string(),
+    };
+    let mut row = vec![label];
+    row.extend(stats_cells(&s.overall));
+    row.push(causes_text(&s.overall.causes));
+    t.row(row);
+    t
+}
+
+/// The sweep points: the swept values, then each point's statistics and its failures by
+/// cause.
+pub fn sweep_table(sweep: &SweepSummary) -> Table {
+    let mut columns: Vec<(&str, Align)> = sweep
         .parameters
         .iter()
-        .map(|p| format!("| `{p}` "))
+        .map(|p| (p.as_str(), Align::Right))
         .collect();
-    let _ = writeln!(
-        md,
-        "{head}| trials | successes | success rate | 95 % CI | mean time s | median s | p90 s |"
-    );
-    let _ = writeln!(
-        md,
-        "{}|---:|---:|---:|---:|---:|---:|---:|",
-        "|---:".repeat(sweep.parameters.len())
-    );
+    columns.extend(STATS_COLUMNS);
+    columns.push(("failures by cause", Align::Left));
+    let mut t = Table::new(&columns);
     for p in &sweep.points {
-        let vals: String = sweep
+        let mut row: Vec<String> = sweep
             .parameters
             .iter()
-            .map(|k| {
-                format!(
-                    "| {} ",
-                    p.values.get(k).map_or(String::new(), |v| v.to_string())
-                )
-            })
+            .map(|k| p.values.get(k).map_or(String::new(), |v| v.to_string()))
             .collect();
-        let [mean, median, p90] = times(p.stats.completion_time_s);
-        let _ = writeln!(
-            md,
-            "{vals}| {} | {} | {} | {} | {mean} | {median} | {p90} |",
-            p.stats.trials,
-            p.stats.successes,
-            pct(p.stats.success_rate),
-            ci(p.stats.ci95)
-        );
+        row.extend(stats_cells(&p.stats));
+        row.push(causes_text(&p.stats.causes));
+        t.row(row);
     }
-    let _ = writeln!(md);
+    t
 }
 
-/// The failure causes and the steps that failed.
-fn failure_tables(md: &mut String, o: &TrialStats) {
+/// The failed trials by cause (see [`failure_cause`]) with their share of the failures.
+pub fn causes_table(o: &TrialStats) -> Table {
     let failed = o.trials - o.successes;
-    let _ = writeln!(md, "## Failure causes\n");
-    if o.failures.is_empty() {
-        let _ = writeln!(md, "No trial failed.\n");
-        return;
+    let mut t = Table::new(&[
+        ("cause (step)", Align::Left),
+        ("trials", Align::Right),
+        ("share of failures", Align::Right),
+    ]);
+    for (k, v) in &o.causes {
+        t.row([
+            k.clone(),
+            v.to_string(),
+            format!("{:.1} %", 100.0 * *v as f64 / failed.max(1) as f64),
+        ]);
     }
-    let _ = writeln!(md, "| reason | trials | share of failures |");
-    let _ = writeln!(md, "|---|---:|---:|");
-    for (k, v) in &o.failures {
-        let _ = writeln!(
-            md,
-            "| {k} | {v} | {:.1} % |",
-            100.0 * *v as f64 / failed.max(1) as f64
-        );
-    }
-    let _ = writeln!(md, "\n| failed step | trials |\n|---|---:|");
-    for (k, v) in &o.failed_steps {
-        let _ = writeln!(md, "| {k} | {v} |");
-    }
-    let _ = writeln!(md);
+    t
 }
 
-/// `(x, rate, lo, hi)` of one sweep point.
-type CurvePoint = (f64, f64, f64, f64);
+/// The failed trials by failure reason, as `summary.json` counts them.
+pub fn reasons_table(o: &TrialStats) -> Table {
+    let mut t = Table::new(&[("reason", Align::Left), ("trials", Align::Right)]);
+    for (k, v) in &o.failures {
+        t.row([k.clone(), v.to_string()]);
+    }
+    t
+}
+
+/// Each step's trials, failures and times.
+pub fn step_times_table(o: &TrialStats) -> Table {
+    let mut t = Table::new(&[
+        ("step", Align::Left),
+        ("trials", Align::Right),
+        ("failures", Align::Right),
+        ("mean s", Align::Right),
+        ("median s", Align::Right),
+        ("p90 s", Align::Right),
+    ]);
+    for st in &o.steps {
+        let [mean, median, p90] = times(st.duration_s);
+        t.row([
+            st.name.clone(),
+            st.trials.to_string(),
+            st.failures.to_string(),
+            mean,
+            median,
+            p90,
+        ]);
+    }
+    t
+}
+
+/// `report.md`: the same sections and tables as `report.html`, plots linked.
+fn markdown(s: &CampaignSummary, campaign: &Campaign, plots: &[CampaignPlot]) -> String {
+    let mut md = String::new();
+    let _ = writeln!(md, "# Campaign `{}`\n", s.campaign);
+    let _ = writeln!(md, "{}\n", campaign_facts(s, campaign));
+    if let Some(p) = &s.partial {
+        let _ = writeln!(md, "**Partial:** {}\n", partial_text(p));
+    }
+    let parameters = parameters_table(campaign);
+    if !parameters.is_empty() {
+        let _ = writeln!(md, "## Varied parameters\n\n{}", parameters.markdown());
+    }
+    let _ = writeln!(md, "## Overall\n\n{}", overall_table(s).markdown());
+    if let Some(sweep) = &s.sweep {
+        let _ = writeln!(
+            md,
+            "## Per sweep point\n\n{}",
+            sweep_table(sweep).markdown()
+        );
+    }
+    let _ = writeln!(md, "## Failure causes\n");
+    if s.overall.causes.is_empty() {
+        let _ = writeln!(md, "No trial failed.\n");
+    } else {
+        let _ = writeln!(md, "{}", causes_table(&s.overall).markdown());
+        let _ = writeln!(md, "{}", reasons_table(&s.overall).markdown());
+    }
+    let _ = writeln!(
+        md,
+        "## Steps\n\n{}",
+        step_times_table(&s.overall).markdown()
+    );
+    if !plots.is_empty() {
+        let _ = writeln!(md, "## Plots\n");
+        for (title, files) in plots {
+            let name = |p: &Path| {
+                p.file_name()
+                    .map_or(String::new(), |n| n.to_string_lossy().into_owned())
+            };
+            let _ = writeln!(
+                md,
+                "![{title}]({}) ([SVG]({}))\n",
+                name(&files.png),
+                name(&files.svg)
+            );
+        }
+    }
+    md
+}
+
+/// Most points labelled with their trial count on the success plot.
+const MAX_LABELLED_POINTS: usize = 200;
+/// Most points a curve of the success plot has markers for.
+const MAX_MARKED_POINTS: usize = 30;
+/// Most curves the success plot has a legend for.
+const MAX_LEGEND_CURVES: usize = 12;
+
+/// `(x, rate, lo, hi, trials)` of one sweep point.
+type CurvePoint = (f64, f64, f64, f64, u64);
 
 /// Success rate with its Wilson band against the first swept parameter; one curve per value
-/// of the second. Grid values that are not numbers are placed at their index.
+/// of the second. The trials behind each point are shown: as `n = N per point` in the title
+/// when every point has the same count, otherwise as an `n=` label beside each point (up to
+/// [`MAX_LABELLED_POINTS`] points). Markers are drawn up to [`MAX_MARKED_POINTS`] points a
+/// curve and the legend up to [`MAX_LEGEND_CURVES`] curves, so that a large grid stays a plot
+/// of a few hundred kilobytes. Grid values that are not numbers are placed at their index.
 struct SuccessCurve {
     x_label: String,
     /// `(label, points)`.
@@ -497,7 +678,7 @@ impl SuccessCurve {
                     .enumerate()
                     .filter_map(|(i, x)| {
                         let p = &sweep.points.get(i * inner + j)?.stats;
-                        Some((*x, p.success_rate?, p.ci95[0], p.ci95[1]))
+                        Some((*x, p.success_rate?, p.ci95[0], p.ci95[1], p.trials))
                     })
                     .collect();
                 (label, pts)
@@ -513,6 +694,16 @@ impl SuccessCurve {
 impl Figure for SuccessCurve {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         root.fill(&WHITE).map_err(text)?;
+        let counts: Vec<u64> = self
+            .curves
+            .iter()
+            .flat_map(|(_, p)| p.iter().map(|q| q.4))
+            .collect();
+        let same_n = counts.first().filter(|n| counts.iter().all(|m| m == *n));
+        let caption = same_n.map_or("Success rate (Wilson 95 % band)".to_string(), |n| {
+            format!("Success rate (Wilson 95 % band), n = {n} per point")
+        });
+        let label_points = same_n.is_none() && counts.len() <= MAX_LABELLED_POINTS;
         let xs = self.curves.iter().flat_map(|(_, p)| p.iter().map(|q| q.0));
         let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
             (a.min(x), b.max(x))
@@ -521,7 +712,7 @@ impl Figure for SuccessCurve {
         let xd = tick_decimals(x1 - x0);
         let x_fmt = move |v: &f64| tick_label(*v, xd);
         let mut chart = ChartBuilder::on(root)
-            .caption("Success rate (Wilson 95 % band)", (FONT, TITLE_PX))
+            .caption(caption, (FONT, TITLE_PX))
             .margin(MARGIN_PX)
             .x_label_area_size(X_LABEL_AREA_PX)
             .y_label_area_size(Y_LABEL_AREA_PX)
@@ -546,11 +737,29 @@ impl Figure for SuccessCurve {
             chart
                 .draw_series(std::iter::once(Polygon::new(band, color.mix(0.2))))
                 .map_err(text)?;
+            let marked = if pts.len() <= MAX_MARKED_POINTS {
+                pts.as_slice()
+            } else {
+                &[]
+            };
             chart
                 .draw_series(
-                    pts.iter()
+                    marked
+                        .iter()
                         .map(|p| Circle::new((p.0, p.1), 4, color.filled())),
                 )
+                .map_err(text)?;
+            let labelled = if label_points { pts.as_slice() } else { &[] };
+            chart
+                .draw_series(labelled.iter().map(|p| {
+                    // Beside the point, clear of its marker and of the line.
+                    EmptyElement::at((p.0, p.1))
+                        + Text::new(
+                            format!("n={}", p.4),
+                            (6, 4),
+                            (FONT, LABEL_PX).into_font().color(&color),
+                        )
+                }))
                 .map_err(text)?;
             let series = chart
                 .draw_series(LineSeries::new(
@@ -558,13 +767,13 @@ impl Figure for SuccessCurve {
                     color.stroke_width(2),
                 ))
                 .map_err(text)?;
-            if !label.is_empty() {
+            if !label.is_empty() && self.curves.len() <= MAX_LEGEND_CURVES {
                 series.label(label.as_str()).legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
                 });
             }
         }
-        if self.curves.len() > 1 {
+        if (2..=MAX_LEGEND_CURVES).contains(&self.curves.len()) {
             chart
                 .configure_series_labels()
                 .position(SeriesLabelPosition::LowerLeft)
@@ -739,6 +948,94 @@ mod tests {
                 collisions: 0,
             },
         }
+    }
+
+    #[test]
+    fn the_success_plot_shows_the_trials_behind_each_point() {
+        let dir = tempfile::tempdir().unwrap();
+        let svg = |curves: Vec<(String, Vec<CurvePoint>)>| {
+            let figure = SuccessCurve {
+                x_label: "speed".into(),
+                curves,
+            };
+            let files = render(dir.path(), "s", PlotSize::default(), &figure).unwrap();
+            std::fs::read_to_string(files.svg).unwrap()
+        };
+        // The same count everywhere: once, in the title.
+        let same = svg(vec![(
+            String::new(),
+            vec![(0.1, 0.5, 0.2, 0.8, 4), (0.2, 1.0, 0.5, 1.0, 4)],
+        )]);
+        assert!(same.contains("n = 4 per point"), "{same}");
+        assert!(!same.contains("\nn=4\n"), "{same}");
+        // Counts that differ (a partial merge): beside each point.
+        let differ = svg(vec![(
+            String::new(),
+            vec![(0.1, 0.5, 0.2, 0.8, 4), (0.2, 1.0, 0.5, 1.0, 3)],
+        )]);
+        assert!(!differ.contains("per point"), "{differ}");
+        assert!(
+            differ.contains("\nn=4\n") && differ.contains("\nn=3\n"),
+            "{differ}"
+        );
+    }
+
+    #[test]
+    fn a_failed_steps_cause_is_the_word_its_message_starts_with() {
+        let failed = |reason, detail: &str, outcomes: [StepOutcome; 2]| {
+            let mut r = trial(
+                0,
+                1.0,
+                vec![
+                    step("approach", outcomes[0], 1.0),
+                    step("lift: 2", outcomes[1], 1.0),
+                ],
+                Some(reason),
+            );
+            r.failure_detail = Some(detail.to_string());
+            failure_cause(&r)
+        };
+        use StepOutcome::{Failure, NotRun, Success};
+        assert_eq!(
+            failed(
+                FailureReason::StepFailed,
+                "step lift: 2: capture_missed: the payload switch did not close within 2 s \
+                 of the lift (after 1 retries)",
+                [Success, Failure],
+            ),
+            "capture_missed (lift: 2)"
+        );
+        assert_eq!(
+            failed(
+                FailureReason::StepTimeout,
+                "step approach: timed out after 6 s",
+                [Failure, NotRun],
+            ),
+            "step_timeout (approach)"
+        );
+        // A message without a leading word keeps the reason.
+        assert_eq!(
+            failed(
+                FailureReason::StepFailed,
+                "step approach: leg 1 target unreachable: out of reach",
+                [Failure, NotRun],
+            ),
+            "step_failed (approach)"
+        );
+        // Not a step's failure: the reason, and the step that failed if any.
+        assert_eq!(
+            failed(
+                FailureReason::Collision,
+                "the bump sensor of hull 1 closed",
+                [Success, NotRun],
+            ),
+            "collision"
+        );
+        let mut r = trial(0, 1.0, vec![], Some(FailureReason::GeofenceBreach));
+        r.outcome = Outcome::Failure;
+        assert_eq!(failure_cause(&r), "geofence_breach");
+        let s = TrialStats::of(&[r]);
+        assert_eq!(s.causes, BTreeMap::from([("geofence_breach".into(), 1)]));
     }
 
     #[test]

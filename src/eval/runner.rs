@@ -4,9 +4,9 @@
 //! An output directory holds `meta.json` (which campaign, its hash, the trial count and the
 //! shard), `trials.jsonl` (one [`TrialRecord`] per finished trial, appended and flushed by a
 //! single writer as each trial ends, in completion order), and the reports written from the
-//! records sorted by trial: `summary.json`, `report.md` and the plots. Because the summary is
-//! computed from sorted records only, it is the same bytes whatever the job count, order,
-//! sharding or resumption.
+//! records sorted by trial: `summary.json`, `report.md`, `report.html` and the plots. Because
+//! the summary is computed from sorted records only, it is the same bytes whatever the job
+//! count, order, sharding or resumption.
 
 use crate::config::{worker_count, RangeError};
 use crate::eval::lock::{LockError, OutputLock};

@@ -1,9 +1,14 @@
 //! A run's report: `summary.json` (outcome, steps, metrics), `telemetry.csv`,
-//! `events.jsonl` and the paper's plots, written into the run's output directory.
+//! `events.jsonl`, the paper's plots and `report.html` (all of it on one page), written into
+//! the run's output directory. The steps' and settle steps' tables are built here once, for
+//! the terminal (`quadboat run`) and the page alike.
 
+use crate::mission::metrics::SettleMetrics;
 pub use crate::mission::metrics::StepMetrics;
 use crate::mission::runner::{FailureReason, MpcRunStats, Outcome, RunOutput};
+use crate::report::run::write_run_page;
 use crate::telemetry::plot::{plot_effort, plot_errors, plot_joints, plot_top_view, PlotError};
+use crate::telemetry::table::{Align, Table};
 use crate::telemetry::writer::{write_json, RunRecorder, WriteError};
 use crate::telemetry::TelemetryRow;
 use serde::Serialize;
@@ -161,9 +166,81 @@ pub fn finish_report(
     if legs_moved {
         plots.push(plot_joints(&dir, rows)?);
     }
+    let page = write_run_page(&dir, &summary, &out.events, &plots)?;
     for p in plots {
         files.push(p.png);
         files.push(p.svg);
     }
+    files.push(page);
     Ok((summary, files))
+}
+
+/// The steps' table as `quadboat run` prints it: step, kind, outcome, time, retries, the
+/// tracking error's mean and largest distance (a leg step's leg-end error) and heading MAE.
+pub fn steps_table(summary: &Summary) -> Table {
+    let mut t = Table::new(&[
+        ("step", Align::Left),
+        ("kind", Align::Left),
+        ("outcome", Align::Left),
+        ("time s", Align::Right),
+        ("retries", Align::Right),
+        ("dist MAE mm", Align::Right),
+        ("dist max mm", Align::Right),
+        ("heading MAE rad", Align::Right),
+    ]);
+    for s in &summary.steps {
+        let tr = s.metrics.tracking.as_ref();
+        let leg = s.metrics.leg_tracking_error_m.as_ref();
+        t.row([
+            s.name.clone(),
+            s.kind.clone(),
+            s.outcome.as_str().to_string(),
+            format!("{:.1}", s.duration_s),
+            s.retries.to_string(),
+            tr.map(|x| x.distance_mae_m)
+                .or(leg.map(|l| l.mean))
+                .map_or(String::new(), |v| format!("{:.2}", v * 1000.0)),
+            tr.map(|x| x.distance_error_m.max)
+                .or(leg.map(|l| l.max))
+                .map_or(String::new(), |v| format!("{:.2}", v * 1000.0)),
+            tr.map_or(String::new(), |x| format!("{:.4}", x.heading_mae_rad)),
+        ]);
+    }
+    t
+}
+
+/// The settle metrics of each settle step that finished: one row per axis with its mean
+/// absolute error and settling time (empty when no step has them).
+pub fn settle_table(summary: &Summary) -> Table {
+    let mut t = Table::new(&[
+        ("step", Align::Left),
+        ("axis", Align::Left),
+        ("MAE", Align::Right),
+        ("settling time s", Align::Right),
+    ]);
+    for s in &summary.steps {
+        if let Some(m) = &s.metrics.settle {
+            for (axis, unit, mae, settled) in settle_axes(m) {
+                t.row([
+                    s.name.clone(),
+                    axis.to_string(),
+                    format!("{mae:.4} {unit}"),
+                    settled.map_or("not settled".to_string(), |v| format!("{v:.2}")),
+                ]);
+            }
+        }
+    }
+    t
+}
+
+/// The axes of a settle step's metrics, by name: `(axis, unit, MAE, settling time s)`. The one
+/// place that knows how [`SettleMetrics`] holds its axes.
+fn settle_axes(m: &SettleMetrics) -> [(&'static str, &'static str, f64, Option<f64>); 3] {
+    let [mae_x, mae_y, mae_psi] = m.mae;
+    let [settle_x, settle_y, settle_psi] = m.settling_time_s;
+    [
+        ("x", "m", mae_x, settle_x),
+        ("y", "m", mae_y, settle_y),
+        ("psi", "rad", mae_psi, settle_psi),
+    ]
 }

@@ -19,4 +19,4 @@ pub use stats::{
     TrackingErrors, TrackingStats,
 };
 pub use table::Table;
-pub use writer::{write_json, RunRecorder, WriteError, TELEMETRY_COLUMNS};
+pub use writer::{write_json, write_text, RunRecorder, WriteError, TELEMETRY_COLUMNS};

@@ -365,11 +365,21 @@ pub fn write_json(
             path: path.clone(),
             source,
         })?;
+    write_text(dir, name, &format!("{json}\n"))
+}
+
+/// Writes `text` to `dir/name`, creating `dir` if needed. Returns the path.
+///
+/// # Errors
+/// [`WriteError::CreateDir`] or [`WriteError::Io`] naming the folder or file.
+pub fn write_text(dir: impl AsRef<Path>, name: &str, text: &str) -> Result<PathBuf, WriteError> {
+    let dir = dir.as_ref();
+    let path = dir.join(name);
     fs::create_dir_all(dir).map_err(|source| WriteError::CreateDir {
         path: dir.to_path_buf(),
         source,
     })?;
-    fs::write(&path, format!("{json}\n")).map_err(|source| WriteError::Io {
+    fs::write(&path, text).map_err(|source| WriteError::Io {
         path: path.clone(),
         source,
     })?;
