@@ -501,7 +501,7 @@ fn every_command_refuses_a_folder_holding_files_unless_forced() {
 
 /// A settle step's metrics are labelled by axis in summary.json and printed in their own
 /// table: the y MAE is the mean |target_ey_m| of the step's rows in telemetry.csv (the wanted
-/// offset across is zero), and the table shows it in millimetres.
+/// offset across is zero), and the table shows it.
 #[test]
 fn settle_metrics_are_labelled_in_the_summary_and_the_console_table() {
     let tmp = tempfile::tempdir().unwrap();
@@ -556,12 +556,11 @@ fn settle_metrics_are_labelled_in_the_summary_and_the_console_table() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     let row = stdout
         .lines()
-        .skip_while(|l| !l.starts_with("settle step"))
-        .nth(2)
-        .unwrap_or_else(|| panic!("no settle table: {stdout}"));
+        .find(|l| l.split_whitespace().take(2).eq(["servo", "y"]))
+        .unwrap_or_else(|| panic!("no settle row for y: {stdout}"));
     let cells: Vec<&str> = row.split_whitespace().collect();
-    assert_eq!(cells[0], "servo", "{row}");
-    assert_eq!(cells[2], format!("{:.1}", mae_y * 1000.0), "{row}");
+    assert_eq!(cells[2], format!("{mae_y:.4}"), "{row}");
+    assert_eq!(cells[3], "m", "{row}");
 }
 
 /// The flags `quadboat <command> --help` lists, without `--help` and `--version`.

@@ -14,6 +14,7 @@ mod mpc;
 mod perception;
 mod realism;
 mod replay;
+mod report_html;
 mod rerun;
 mod sim;
 mod support;

@@ -2,11 +2,10 @@
 
 use anyhow::Context;
 use clap::Args;
-use quadboat::mission::report::{finish_report, Summary};
+use quadboat::mission::report::{finish_report, settle_table, steps_table, Summary};
 use quadboat::mission::runner::Outcome;
 use quadboat::mission::runner::{run, Progress};
 use quadboat::sim::scenario::{build, SimMission};
-use quadboat::telemetry::table::{Align, Table};
 use quadboat::telemetry::RunRecorder;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -135,38 +134,6 @@ fn progress_printer(terminal: bool, quiet: bool) -> impl FnMut(&Progress) {
     }
 }
 
-/// The settle steps' camera errors: MAE and settling time per body axis (`-`: the axis never
-/// stayed inside its tolerance); `None` without a settle step that finished.
-fn settle_table(summary: &Summary) -> Option<Table> {
-    let mut t = Table::new(&[
-        ("settle step", Align::Left),
-        ("MAE x mm", Align::Right),
-        ("MAE y mm", Align::Right),
-        ("MAE psi rad", Align::Right),
-        ("settled x s", Align::Right),
-        ("settled y s", Align::Right),
-        ("settled psi s", Align::Right),
-    ]);
-    let mut any = false;
-    for s in &summary.steps {
-        let Some(m) = &s.metrics.settle else {
-            continue;
-        };
-        any = true;
-        let time = |t: Option<f64>| t.map_or("-".to_string(), |t| format!("{t:.1}"));
-        t.row([
-            s.name.clone(),
-            format!("{:.1}", m.mae.x_m * 1000.0),
-            format!("{:.1}", m.mae.y_m * 1000.0),
-            format!("{:.4}", m.mae.psi_rad),
-            time(m.settling_time_s.x),
-            time(m.settling_time_s.y),
-            time(m.settling_time_s.psi),
-        ]);
-    }
-    any.then_some(t)
-}
-
 /// Prints the run's outcome, its steps' table, the settle steps' table and the MPC line.
 pub fn print_summary(summary: &Summary, out_dir: &Path) -> anyhow::Result<()> {
     let mut stdout = std::io::stdout().lock();
@@ -182,36 +149,10 @@ pub fn print_summary(summary: &Summary, out_dir: &Path) -> anyhow::Result<()> {
             .as_ref()
             .map_or(String::new(), |d| format!(": {d}"))
     )?;
-    let mut t = Table::new(&[
-        ("step", Align::Left),
-        ("kind", Align::Left),
-        ("outcome", Align::Left),
-        ("time s", Align::Right),
-        ("retries", Align::Right),
-        ("dist MAE mm", Align::Right),
-        ("dist max mm", Align::Right),
-        ("heading MAE rad", Align::Right),
-    ]);
-    for s in &summary.steps {
-        let tr = s.metrics.tracking.as_ref();
-        let leg = s.metrics.leg_tracking_error_m.as_ref();
-        t.row([
-            s.name.clone(),
-            s.kind.clone(),
-            format!("{:?}", s.outcome).to_lowercase(),
-            format!("{:.1}", s.duration_s),
-            s.retries.to_string(),
-            tr.map(|x| x.distance_mae_m)
-                .or(leg.map(|l| l.mean))
-                .map_or(String::new(), |v| format!("{:.2}", v * 1000.0)),
-            tr.map(|x| x.distance_error_m.max)
-                .or(leg.map(|l| l.max))
-                .map_or(String::new(), |v| format!("{:.2}", v * 1000.0)),
-            tr.map_or(String::new(), |x| format!("{:.4}", x.heading_mae_rad)),
-        ]);
-    }
+    let t = steps_table(summary);
     writeln!(stdout, "{t}")?;
-    if let Some(settle) = settle_table(summary) {
+    let settle = settle_table(summary);
+    if !settle.is_empty() {
         writeln!(stdout, "{settle}")?;
     }
     writeln!(
