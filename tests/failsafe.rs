@@ -60,7 +60,7 @@ fn a_mission_runs_to_the_same_decisions_on_a_plant_without_truth() {
         NoTruth(plant),
         &mut rows,
         |_| {},
-        |_| {},
+        |_, _| {},
     )
     .unwrap();
     let blind = Ran { out, rows };

@@ -4,7 +4,7 @@
 //! reader on a hand-made folder, every bad-input case, and `record` / `replay` end to end.
 
 use crate::bags::{image_cdr, write_bag};
-use crate::support::quadboat;
+use crate::support::{quadboat, venv_python};
 use quadboat::dataset::euroc::{EurocWriter, ImageFormat, SensorYaml};
 use quadboat::dataset::replay::{replay, FrameRecord, ReplaySettings, ReplaySummary};
 use quadboat::dataset::{open, Dataset, DatasetError, FrameItem, OpenOptions, SkipReason};
@@ -190,16 +190,6 @@ fn png_copy(name: &str, dir: &Path, n: usize) {
             .unwrap();
     }
     assert_eq!(w.finish().unwrap(), n);
-}
-
-fn venv_python() -> PathBuf {
-    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.venv/bin/python"));
-    assert!(
-        p.exists(),
-        "{} is missing: run scripts/setup (it makes the Python environment the tests use)",
-        p.display()
-    );
-    p
 }
 
 /// The first `n` frames of the indoor dataset as a PNG folder `dir/folder` and as a bag

@@ -14,6 +14,18 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 
+/// The Python of `.venv` (made by `scripts/setup`), whose packages are independent
+/// implementations the tests compare against (the `mcap` reader and writer).
+pub fn venv_python() -> PathBuf {
+    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.venv/bin/python"));
+    assert!(
+        p.exists(),
+        "{} is missing: run scripts/setup (it makes the Python environment the tests use)",
+        p.display()
+    );
+    p
+}
+
 /// Runs the `quadboat` binary built for these tests with `args`, capturing its output.
 pub fn quadboat(args: &[&str]) -> Output {
     quadboat_in(Path::new("."), args)

@@ -8,6 +8,7 @@ mod cli;
 mod eval;
 mod failsafe;
 mod kinematics;
+mod mcap_log;
 mod mission;
 mod missions_corpus;
 mod mpc;

@@ -4,10 +4,12 @@ use anyhow::Context;
 use clap::Args;
 use quadboat::mission::report::{finish_report, Summary};
 use quadboat::mission::runner::Outcome;
-use quadboat::mission::runner::{run, Progress};
-use quadboat::sim::scenario::{build, SimMission};
+use quadboat::mission::runner::Progress;
+use quadboat::sim::camera::camera_model;
+use quadboat::sim::scenario::{build, run_with_frames, SimMission};
+use quadboat::telemetry::mcap_log::McapSetup;
 use quadboat::telemetry::table::{Align, Table};
-use quadboat::telemetry::RunRecorder;
+use quadboat::telemetry::{Both, McapLog, McapSettings, RunRecorder};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -26,6 +28,10 @@ pub struct RunArgs {
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
+    /// Write every N-th whole rendered camera frame into `run.mcap` (1 = all; rendered
+    /// perception only).
+    #[arg(long, default_value_t = 1)]
+    pub mcap_frames_every: usize,
 }
 
 /// The directory of a mission file, for relative paths in it.
@@ -63,6 +69,9 @@ pub fn timestamp() -> String {
 impl RunArgs {
     /// Runs the mission and prints its summary.
     pub fn execute(self) -> anyhow::Result<ExitCode> {
+        let settings =
+            McapSettings::new(self.mcap_frames_every, McapSettings::default().jpeg_quality)
+                .context("--mcap-frames-every")?;
         let file = SimMission::load(&self.mission).context("loading the mission")?;
         let spec = &file.mission;
         let out_dir = self.out.clone().unwrap_or_else(|| {
@@ -74,14 +83,24 @@ impl RunArgs {
             .with_context(|| format!("starting {}", self.mission.display()))?;
         // Created only once the plant is built: input it cannot start with leaves nothing.
         let existed = out_dir.exists();
-        let mut recorder = RunRecorder::create(&out_dir)
+        let recorder = RunRecorder::create(&out_dir)
             .with_context(|| format!("creating the output directory {}", out_dir.display()))?;
+        let camera = camera_model(&spec.camera);
+        let setup = McapSetup {
+            scene: &start.scene,
+            camera: &camera,
+            T_body_cam: spec.camera.mount().T_body_cam,
+            settings,
+        };
+        let mcap = McapLog::create(&out_dir, &setup)
+            .with_context(|| format!("creating the MCAP log in {}", out_dir.display()))?;
+        let mut sinks = Both(recorder, mcap);
         let terminal = std::io::stderr().is_terminal();
         let progress = progress_printer(terminal, self.quiet);
-        let output = match run(spec, start, plant, &mut recorder, progress, |_| {}) {
+        let output = match run_with_frames(spec, start, plant, &mut sinks, progress) {
             Ok(output) => output,
             Err(e) => {
-                drop(recorder);
+                drop(sinks);
                 if !existed {
                     let _ = std::fs::remove_dir_all(&out_dir);
                 }
@@ -91,8 +110,12 @@ impl RunArgs {
         if terminal && !self.quiet {
             eprintln!();
         }
+        // The report first: a failed MCAP log loses none of it.
+        let Both(recorder, mcap) = sinks;
         let (summary, _files) = finish_report(recorder, &output)
             .with_context(|| format!("writing the report into {}", out_dir.display()))?;
+        mcap.finish()
+            .with_context(|| format!("writing the MCAP log into {}", out_dir.display()))?;
         print_summary(&summary, &out_dir)?;
         Ok(match summary.outcome {
             Outcome::Success => ExitCode::SUCCESS,

@@ -36,7 +36,7 @@ use crate::plant::{
     BodyPart, CaptureTruth, Commands, ContactTruth, ContactWith, Plant, TruthEvent,
 };
 use crate::telemetry::stats::ErrorStats;
-use crate::telemetry::{Event, EventKind, Scene, TelemetryRow, TelemetrySink};
+use crate::telemetry::{Event, EventKind, Scene, TagSighting, TelemetryRow, TelemetrySink};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
@@ -208,7 +208,8 @@ pub struct RunStart {
 
 /// Runs `spec` on `plant`. Every tick's telemetry row and every event go to `sink` as they
 /// are made; `progress` is called about once per second of mission time; `after_tick` after
-/// every control tick (to take recorded frames out of a simulator, say).
+/// every control tick, with the sink (to take recorded frames out of a simulator and hand
+/// them on, say).
 ///
 /// # Errors
 /// [`RunError`] when the controllers cannot be built. A mission that starts always returns
@@ -219,7 +220,7 @@ pub fn run<P: Plant>(
     plant: P,
     sink: &mut dyn TelemetrySink,
     mut progress: impl FnMut(&Progress),
-    mut after_tick: impl FnMut(&mut P),
+    mut after_tick: impl FnMut(&mut P, &mut dyn TelemetrySink),
 ) -> Result<RunOutput, RunError> {
     let control_period =
         Period::from_hz(spec.control.control_rate_hz).unwrap_or(Period(20_000_000));
@@ -260,7 +261,7 @@ pub fn run<P: Plant>(
         }
         let alive = run.tick(&mut progress);
         if alive {
-            after_tick(&mut run.plant);
+            after_tick(&mut run.plant, &mut *run.sink);
         }
         if !alive || run.failure.is_some() {
             break;
@@ -577,6 +578,22 @@ impl<P: Plant> Run<'_, P> {
                 error_m: row
                     .error_body
                     .map_or(0.0, |e| Vector2::new(e[0], e[1]).norm()),
+            });
+        }
+        if let Some(t) = &truth {
+            let poses: Vec<[f64; 3]> = t
+                .targets
+                .iter()
+                .map(|t| t.pose.as_vector().into())
+                .collect();
+            self.sink.targets(now.0, &poses);
+        }
+        if let Some((f, (id, corners_px))) = frame.and_then(|f| Some((f, f.corners_px?))) {
+            self.sink.sighting(&TagSighting {
+                time_ns: now.0,
+                frame_time_ns: f.time.0,
+                id,
+                corners_px,
             });
         }
         self.metrics.observe(self.step_index, &row);

@@ -212,8 +212,13 @@ pub enum PipelineError {
 /// What one camera observation gave.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameResult {
+    /// The exposure's time.
+    pub time: SimTime,
     /// The tracked tag was detected.
     pub detected: bool,
+    /// The detected tag's id and corners `p0..p3` in AprilTag's order and pixel convention
+    /// (origin at the top-left corner of the top-left pixel), when detected.
+    pub corners_px: Option<(u32, [[f64; 2]; 4])>,
     /// Its body-frame error, when detected and its pose resolved.
     pub error: Option<TargetError>,
 }
@@ -487,11 +492,14 @@ impl Pipeline {
         };
         let Some(det) = detection else {
             return FrameResult {
+                time,
                 detected: false,
+                corners_px: None,
                 error: None,
             };
         };
         self.stats.detections += 1;
+        let corners_px = Some((det.id, det.corners_px.map(|p| [p.x, p.y])));
         let candidates = estimate_tag_pose(&det, &camera, self.tag.size_m).ok();
         let m = self.tracker.measure(
             Duration::from_nanos(time.0),
@@ -499,7 +507,9 @@ impl Pipeline {
             Some(pose),
         );
         FrameResult {
+            time,
             detected: true,
+            corners_px,
             error: m.error,
         }
     }

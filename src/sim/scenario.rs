@@ -18,7 +18,9 @@ use crate::config::{ConfigError, RangeError, Validate};
 use crate::mission::runner::{run, Progress, RunError, RunOutput, RunStart};
 use crate::mission::spec::{MissionSpec, StepAction};
 use crate::model::Pose2;
+use crate::perception::pipeline::PerceptionMode;
 use crate::plant::faults::{FaultyPlant, Stream};
+use crate::plant::Plant;
 use crate::sim::camera::RecordedFrame;
 use crate::sim::environment::EnvironmentParams;
 use crate::sim::geometry::Obb;
@@ -294,7 +296,7 @@ pub fn run_mission(
 ) -> Result<RunOutput, RunError> {
     let spec = &file.mission;
     let (plant, start) = build(file, mission_dir, seed.unwrap_or(spec.seed))?;
-    run(spec, start, plant, sink, progress, |_| {})
+    run(spec, start, plant, sink, progress, |_, _| {})
 }
 
 /// [`run_mission`], handing each whole rendered camera frame (rendered perception mode)
@@ -313,9 +315,33 @@ pub fn run_mission_recording(
     let spec = &file.mission;
     let (mut plant, start) = build(file, mission_dir, seed.unwrap_or(spec.seed))?;
     plant.inner_mut().record_frames();
-    run(spec, start, plant, sink, progress, |p| {
+    run(spec, start, plant, sink, progress, |p, _| {
         if let Some(frame) = p.inner_mut().take_recorded_frame() {
             on_frame(frame);
+        }
+    })
+}
+
+/// Runs `spec` on a plant [`build`] made, as [`run_mission`] does, and hands every whole
+/// rendered camera frame (rendered perception mode) to `sink` as well
+/// ([`TelemetrySink::camera_frame`]), for `run.mcap`. Keeping the frames changes nothing
+/// else of the run.
+///
+/// # Errors
+/// As [`run_mission`].
+pub fn run_with_frames(
+    spec: &MissionSpec,
+    start: RunStart,
+    mut plant: FaultyPlant<SimPlant>,
+    sink: &mut dyn TelemetrySink,
+    progress: impl FnMut(&Progress),
+) -> Result<RunOutput, RunError> {
+    if spec.perception.mode == PerceptionMode::Rendered {
+        plant.inner_mut().record_frames();
+    }
+    run(spec, start, plant, sink, progress, |p, sink| {
+        if let Some(f) = p.inner_mut().take_recorded_frame() {
+            sink.camera_frame(p.time().0, f.time.0, &f.frame.image);
         }
     })
 }

@@ -105,6 +105,22 @@ pub enum WriteError {
         /// The CSV writer's error.
         source: csv::Error,
     },
+    /// The MCAP log could not be written.
+    #[error("cannot write the MCAP log {path}: {source}")]
+    Mcap {
+        /// The file.
+        path: PathBuf,
+        /// The MCAP writer's error.
+        source: mcap::McapError,
+    },
+    /// A camera frame could not be encoded.
+    #[error("cannot encode a camera frame for {path}: {source}")]
+    Image {
+        /// The file.
+        path: PathBuf,
+        /// The encoder's error.
+        source: image::ImageError,
+    },
     /// A value could not be serialised as JSON.
     #[error("cannot serialise JSON for {path}: {source}")]
     Json {
