@@ -115,7 +115,9 @@ fn run_mcap_has_the_foxglove_topics_one_message_per_row_and_the_csv_poses() {
         (
             "/camera/image/compressed",
             "foxglove.CompressedImage",
-            frames.len() as u64,
+            frames
+                .len()
+                .div_ceil(quadboat::telemetry::mcap_log::DEFAULT_FRAMES_EVERY) as u64,
         ),
         (
             "/camera/annotations",
@@ -168,9 +170,12 @@ fn run_mcap_has_the_foxglove_topics_one_message_per_row_and_the_csv_poses() {
             None => assert!(row[i_err].is_empty(), "row {i}"),
         }
     }
-    // Frames: stamped with their exposure, JPEG, the ones the run renders.
+    // Frames: stamped with their exposure, JPEG, every third one the run renders (the
+    // default of --mcap-frames-every).
     let images = &m["images"];
-    assert_eq!(as_u64s(images, 1), frames);
+    let every = quadboat::telemetry::mcap_log::DEFAULT_FRAMES_EVERY;
+    let written: Vec<u64> = frames.iter().copied().step_by(every).collect();
+    assert_eq!(as_u64s(images, 1), written);
     assert!(images.as_array().unwrap().iter().all(|i| i[2] == true));
     let logged = as_u64s(images, 0);
     assert!(logged
@@ -210,11 +215,10 @@ fn the_same_run_writes_the_same_mcap_bytes() {
 #[test]
 fn mcap_frames_every_keeps_every_nth_frame_and_rejects_zero() {
     let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("every3");
-    run_into(&out, &["--mcap-frames-every", "3"]);
+    let out = tmp.path().join("every1");
+    run_into(&out, &["--mcap-frames-every", "1"]);
     let m = read_back(&out.join("run.mcap"));
-    let every_third: Vec<u64> = rendered_frame_times_ns().into_iter().step_by(3).collect();
-    assert_eq!(as_u64s(&m["images"], 1), every_third);
+    assert_eq!(as_u64s(&m["images"], 1), rendered_frame_times_ns());
     let zero = tmp.path().join("zero");
     let o = quadboat(&[
         "run",

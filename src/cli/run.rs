@@ -5,11 +5,9 @@ use clap::Args;
 use quadboat::mission::report::{finish_report, Summary};
 use quadboat::mission::runner::Outcome;
 use quadboat::mission::runner::Progress;
-use quadboat::sim::camera::camera_model;
-use quadboat::sim::scenario::{build, run_with_frames, SimMission};
-use quadboat::telemetry::mcap_log::McapSetup;
+use quadboat::sim::scenario::{build, create_mcap_log, run_with_frames, SimMission};
 use quadboat::telemetry::table::{Align, Table};
-use quadboat::telemetry::{Both, McapLog, McapSettings, RunRecorder};
+use quadboat::telemetry::{Both, McapSettings, RunRecorder};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -30,7 +28,7 @@ pub struct RunArgs {
     pub quiet: bool,
     /// Write every N-th whole rendered camera frame into `run.mcap` (1 = all; rendered
     /// perception only).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = quadboat::telemetry::mcap_log::DEFAULT_FRAMES_EVERY)]
     pub mcap_frames_every: usize,
 }
 
@@ -85,14 +83,7 @@ impl RunArgs {
         let existed = out_dir.exists();
         let recorder = RunRecorder::create(&out_dir)
             .with_context(|| format!("creating the output directory {}", out_dir.display()))?;
-        let camera = camera_model(&spec.camera);
-        let setup = McapSetup {
-            scene: &start.scene,
-            camera: &camera,
-            T_body_cam: spec.camera.mount().T_body_cam,
-            settings,
-        };
-        let mcap = McapLog::create(&out_dir, &setup)
+        let mcap = create_mcap_log(&out_dir, spec, &start, settings)
             .with_context(|| format!("creating the MCAP log in {}", out_dir.display()))?;
         let mut sinks = Both(recorder, mcap);
         let terminal = std::io::stderr().is_terminal();

@@ -28,7 +28,8 @@ use crate::sim::plant::{CaptureParams, SimParams, SimPlant};
 use crate::sim::realism::SimSection;
 use crate::sim::sensors::PoseFixParams;
 use crate::sim::world::{Boundary, Obstacle, TargetParams, WorldParams, Zone};
-use crate::telemetry::{Scene, TelemetrySink};
+use crate::telemetry::mcap_log::McapSetup;
+use crate::telemetry::{McapLog, McapSettings, Scene, TelemetrySink, WriteError};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -320,6 +321,27 @@ pub fn run_mission_recording(
             on_frame(frame);
         }
     })
+}
+
+/// Starts `dir/run.mcap` for a run of `spec` from `start`: its scene, the camera model and
+/// mount of the mission's camera section.
+///
+/// # Errors
+/// [`WriteError`] naming the file.
+pub fn create_mcap_log(
+    dir: &Path,
+    spec: &MissionSpec,
+    start: &RunStart,
+    settings: McapSettings,
+) -> Result<McapLog, WriteError> {
+    let camera = crate::sim::camera::camera_model(&spec.camera);
+    let setup = McapSetup {
+        scene: &start.scene,
+        camera: &camera,
+        T_body_cam: spec.camera.mount().T_body_cam,
+        settings,
+    };
+    McapLog::create(dir, &setup)
 }
 
 /// Runs `spec` on a plant [`build`] made, as [`run_mission`] does, and hands every whole

@@ -57,6 +57,10 @@ pub const BODY_FRAME: &str = "base_link";
 /// Frame id of the camera frame (OpenCV convention).
 pub const CAMERA_FRAME: &str = "camera";
 
+/// Whole rendered frames per frame written, by default: JPEG-encoding every frame of a
+/// rendered run costs about as much again as the rest of the log (BENCHMARKS.md).
+pub const DEFAULT_FRAMES_EVERY: usize = 3;
+
 /// Height of the cylinders that draw the targets in the scene, m.
 const TARGET_HEIGHT_M: f64 = 0.1;
 
@@ -98,10 +102,10 @@ impl McapSettings {
 }
 
 impl Default for McapSettings {
-    /// Every frame at JPEG quality 90.
+    /// Every [`DEFAULT_FRAMES_EVERY`]-th frame at JPEG quality 90.
     fn default() -> Self {
         Self {
-            frames_every: 1,
+            frames_every: DEFAULT_FRAMES_EVERY,
             jpeg_quality: 90,
         }
     }
