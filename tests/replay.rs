@@ -7,7 +7,9 @@ use crate::bags::{image_cdr, write_bag};
 use crate::support::{quadboat, venv_python};
 use quadboat::dataset::euroc::{EurocWriter, ImageFormat, SensorYaml};
 use quadboat::dataset::replay::{replay, FrameRecord, ReplaySettings, ReplaySummary};
-use quadboat::dataset::{open, Dataset, DatasetError, FrameItem, OpenOptions, SkipReason};
+use quadboat::dataset::{
+    open, Dataset, DatasetError, FrameItem, FrameWriter, OpenOptions, SkipReason,
+};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -803,16 +805,22 @@ fn bad_bags_are_reported() {
     assert!(last.detail.contains("cannot be read further"), "{last:?}");
 }
 
-#[test]
-fn record_then_replay_end_to_end() {
-    let tmp = tempfile::tempdir().unwrap();
-    let mission = tmp.path().join("m.yaml");
+/// The shipped indoor approach cut to 2 s on the ideal twin, written into `dir`: 30 frames
+/// at 15 Hz, every one recorded (the calibrated twin loses 2 % of them).
+fn short_mission(dir: &Path) -> PathBuf {
+    let mission = dir.join("m.yaml");
     let text = std::fs::read_to_string(shipped("missions/indoor-approach.yaml"))
         .unwrap()
         .replace("max_duration_s: 12", "max_duration_s: 2")
-        // Every frame recorded (the calibrated twin loses 2 % of them): the counts below.
         + "\nsim: {profile: ideal}\n";
     std::fs::write(&mission, text).unwrap();
+    mission
+}
+
+#[test]
+fn record_then_replay_end_to_end() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mission = short_mission(tmp.path());
     let ds = [tmp.path().join("a"), tmp.path().join("b")];
     for d in &ds {
         let out = quadboat(&[
@@ -1156,4 +1164,117 @@ fn a_bag_without_a_sidecar_takes_the_tag_from_the_options() {
     assert_eq!(s.frames_read, 4);
     assert_eq!(corner_rows(&without), corner_rows(&with_sidecar));
     assert_eq!(corner_rows(&without).len(), 4);
+}
+
+/// What the Python `mcap-ros2-support` decoder makes of a bag: per topic its schema and the
+/// decoded messages' fields the test compares.
+const READ_ROS2_BAG: &str = r#"
+import json, sys
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+out = {}
+with open(sys.argv[1], "rb") as f:
+    reader = make_reader(f, decoder_factories=[DecoderFactory()])
+    for schema, channel, message, m in reader.iter_decoded_messages():
+        t = out.setdefault(channel.topic, {"schema": schema.name, "messages": []})
+        stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        if schema.name == "sensor_msgs/msg/CameraInfo":
+            t["messages"].append([stamp, m.width, m.height, list(m.k), list(m.d)])
+        elif schema.name == "geometry_msgs/msg/PoseStamped":
+            p, q = m.pose.position, m.pose.orientation
+            t["messages"].append([stamp, p.x, p.y, p.z, q.w, q.x, q.y, q.z])
+        elif schema.name == "sensor_msgs/msg/Image":
+            t["messages"].append([stamp, m.width, m.height, m.encoding, len(m.data)])
+        else:
+            t["messages"].append([stamp, m.format, len(m.data)])
+json.dump(out, sys.stdout)
+"#;
+
+#[test]
+fn a_recording_as_a_bag_replays_like_the_folder_and_decodes_in_python() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mission = short_mission(tmp.path());
+    let record = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["record", mission.to_str().unwrap(), "--out"];
+        args.push(out.to_str().unwrap());
+        args.extend_from_slice(extra);
+        let o = quadboat(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    for (format, topic, schema) in [
+        (
+            "jpg",
+            "/cam0/image_raw/compressed",
+            "sensor_msgs/msg/CompressedImage",
+        ),
+        ("png", "/cam0/image_raw", "sensor_msgs/msg/Image"),
+    ] {
+        let folder = tmp.path().join(format!("folder-{format}"));
+        let bag = tmp.path().join(format!("rec-{format}.mcap"));
+        record(&folder, &["--format", format, "--every", "3"]);
+        record(&bag, &["--format", format, "--every", "3", "--bag"]);
+        let (fs, f_records) = run(open_dir(&folder), &ReplaySettings::default());
+        let (bs, b_records) = run(open_dir(&bag), &ReplaySettings::default());
+        assert_eq!(fs.frames_read, 10, "{format}");
+        assert_eq!(bs.frames_read, fs.frames_read, "{format}");
+        assert_eq!(bs.detections, fs.detections, "{format}");
+        assert_eq!(bs.skipped.total, 0, "{format}: {:?}", bs.skipped.entries);
+        assert_eq!(corner_rows(&b_records), corner_rows(&f_records), "{format}");
+        // Equal exactly, no tolerance: the bag holds the folder's pixels (the same JPEG
+        // encoder at the same quality on the same frame, or PNG and mono8 both lossless),
+        // its CameraInfo the f64 intrinsics bit for bit, and its sidecar the same T_BS as
+        // sensor.yaml; the same inputs to the same deterministic detector, pose and filter.
+        let errs = |r: &[FrameRecord]| r.iter().map(|r| r.error).collect::<Vec<_>>();
+        assert_eq!(errs(&b_records), errs(&f_records), "{format}");
+        assert!(f_records.iter().all(|r| r.error.is_some()), "{format}");
+
+        // An independent reader decodes every message under the written definitions.
+        let o = Command::new(venv_python())
+            .args(["-c", READ_ROS2_BAG])
+            .arg(&bag)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let m: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let topics = m.as_object().unwrap();
+        assert_eq!(topics.len(), 3, "{format}: {:?}", topics.keys());
+        assert_eq!(topics[topic]["schema"], schema);
+        let index = std::fs::read_to_string(folder.join("cam0/data.csv")).unwrap();
+        let stamps: Vec<u64> = index
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect();
+        let images = topics[topic]["messages"].as_array().unwrap();
+        let image_stamps: Vec<u64> = images.iter().map(|i| i[0].as_u64().unwrap()).collect();
+        assert_eq!(image_stamps, stamps, "{format}");
+        let sensor = SensorYaml::load(&folder.join("cam0/sensor.yaml")).unwrap();
+        let info = &topics["/cam0/camera_info"]["messages"];
+        assert_eq!(info.as_array().unwrap().len(), 1);
+        let k: Vec<f64> = serde_json::from_value(info[0][3].clone()).unwrap();
+        let [fu, fv, cu, cv] = sensor.intrinsics;
+        assert_eq!(k, [fu, 0.0, cu, 0.0, fv, cv, 0.0, 0.0, 1.0]);
+        assert_eq!(info[0][1], sensor.resolution[0]);
+        // The body pose ground truth: groundtruth/data.csv's rows, as the folder writes them.
+        let truth = std::fs::read_to_string(folder.join("groundtruth/data.csv")).unwrap();
+        let poses = topics["/ground_truth/body_pose"]["messages"]
+            .as_array()
+            .unwrap();
+        assert_eq!(poses.len(), truth.lines().count() - 1);
+        for (line, p) in truth.lines().skip(1).zip(poses) {
+            let want: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
+            let got: Vec<f64> = serde_json::from_value(p.clone()).unwrap();
+            assert_eq!(got, want, "{format}");
+        }
+    }
+    // A bag's name must end in .mcap.
+    let o = quadboat(&[
+        "record",
+        mission.to_str().unwrap(),
+        "--bag",
+        "--out",
+        tmp.path().join("rec.bag").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains(".mcap"));
 }

@@ -1,15 +1,17 @@
 //! `quadboat record`: runs a mission with rendered perception and writes its camera frames
-//! and ground truth as a dataset folder (EuRoC layout, see `quadboat::dataset::euroc`).
+//! and ground truth as a dataset folder (EuRoC layout, see `quadboat::dataset::euroc`), or
+//! with `--bag` as a ROS 2 bag (see `quadboat::dataset::bag`).
 
 use anyhow::Context;
 use clap::Args;
+use quadboat::dataset::bag::BagWriter;
 use quadboat::dataset::euroc::{EurocWriter, ImageFormat, SensorYaml};
-use quadboat::dataset::{DatasetSpec, FrameTruth, TagGroundTruth, TagSpec};
+use quadboat::dataset::{DatasetSpec, FrameTruth, FrameWriter, TagGroundTruth, TagSpec};
 use quadboat::perception::pipeline::PerceptionMode;
 use quadboat::sim::scenario::{run_mission_recording, SimMission};
 use quadboat::telemetry::Discard;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Arguments of `quadboat record`.
@@ -17,9 +19,14 @@ use std::process::ExitCode;
 pub struct RecordArgs {
     /// The mission file (YAML); its perception runs in `rendered` mode whatever it says.
     pub mission: PathBuf,
-    /// The dataset folder to write (must not hold a dataset yet).
+    /// The dataset folder to write (must not hold a dataset yet); with `--bag`, the bag file
+    /// (`NAME.mcap`, its sidecar `NAME.yaml` beside it; neither may exist yet).
     #[arg(long)]
     pub out: PathBuf,
+    /// Write a ROS 2 bag (MCAP, CDR): `png` frames as `sensor_msgs/Image` (mono8), `jpg` as
+    /// `sensor_msgs/CompressedImage`, with `CameraInfo` and the body pose ground truth.
+    #[arg(long)]
+    pub bag: bool,
     /// Seed, instead of the mission's.
     #[arg(long)]
     pub seed: Option<u64>,
@@ -47,7 +54,12 @@ impl RecordArgs {
             anyhow::bail!("--quality {}: expected 1 to 100", self.quality);
         }
         let mut file = SimMission::load(&self.mission).context("loading the mission")?;
-        super::output::check_output_dir("--out", &self.out)?;
+        if self.bag {
+            let parent = self.out.parent().filter(|p| !p.as_os_str().is_empty());
+            super::output::check_output_dir("--out", parent.unwrap_or(Path::new(".")))?;
+        } else {
+            super::output::check_output_dir("--out", &self.out)?;
+        }
         let perception = &mut file.mission.perception;
         perception.mode = PerceptionMode::Rendered;
         // Every camera frame drawn whole: no tracking window, no skipped search frames.
@@ -70,10 +82,11 @@ impl RecordArgs {
         let dataset = DatasetSpec {
             name: spec.name.clone(),
             description: format!(
-                "recorded by `quadboat record {} --every {} --format {}{}` (seed {})",
+                "recorded by `quadboat record {} --every {} --format {}{}{}` (seed {})",
                 self.mission.display(),
                 self.every,
                 self.format,
+                if self.bag { " --bag" } else { "" },
                 if self.format == "png" {
                     String::new()
                 } else {
@@ -103,7 +116,11 @@ impl RecordArgs {
         } else {
             ImageFormat::Jpeg(self.quality)
         };
-        let mut writer = EurocWriter::create(&self.out, &dataset, &sensor, format)?;
+        let mut writer: Box<dyn FrameWriter> = if self.bag {
+            Box::new(BagWriter::create(&self.out, &dataset, &sensor, format)?)
+        } else {
+            Box::new(EurocWriter::create(&self.out, &dataset, &sensor, format)?)
+        };
         let mut seen = 0usize;
         let mut write_error: Option<anyhow::Error> = None;
         let output = run_mission_recording(

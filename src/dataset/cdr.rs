@@ -1,5 +1,7 @@
 //! A CDR (OMG Common Data Representation, as ROS 2 serialises messages) reader for the few
-//! `sensor_msgs` messages a recording needs: `Image`, `CompressedImage` and `CameraInfo`.
+//! `sensor_msgs` messages a recording needs: `Image`, `CompressedImage` and `CameraInfo`; and
+//! a writer ([`CdrWriter`], little endian) with the encoders of those and of
+//! `geometry_msgs/msg/PoseStamped` that `quadboat record --bag` writes.
 //!
 //! A payload opens with a 4-byte encapsulation header: byte 1 is `0x00` for big endian and
 //! `0x01` for little endian (`CDR_BE`/`CDR_LE`; bytes 2-3 are options). Every primitive is
@@ -390,9 +392,218 @@ pub fn decode_camera_info(payload: &[u8]) -> Result<CameraInfo, CdrError> {
     })
 }
 
+/// Writes CDR primitives in order, little endian (`CDR_LE`).
+#[derive(Debug, Clone)]
+pub struct CdrWriter {
+    data: Vec<u8>,
+}
+
+impl Default for CdrWriter {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl CdrWriter {
+    /// Starts a payload with the `CDR_LE` encapsulation header.
+    pub fn new() -> Self {
+        Self {
+            data: vec![0x00, 0x01, 0x00, 0x00],
+        }
+    }
+
+    /// Pads with zeros to a multiple of `align` counted from the end of the header.
+    fn align(&mut self, align: usize) {
+        while !(self.data.len() - 4).is_multiple_of(align) {
+            self.data.push(0);
+        }
+    }
+
+    /// A `uint8` (or `bool`).
+    pub fn u8(&mut self, v: u8) -> &mut Self {
+        self.data.push(v);
+        self
+    }
+
+    /// A `uint32`.
+    pub fn u32(&mut self, v: u32) -> &mut Self {
+        self.align(4);
+        self.data.extend(v.to_le_bytes());
+        self
+    }
+
+    /// An `int32`.
+    pub fn i32(&mut self, v: i32) -> &mut Self {
+        self.align(4);
+        self.data.extend(v.to_le_bytes());
+        self
+    }
+
+    /// A `float64`.
+    pub fn f64(&mut self, v: f64) -> &mut Self {
+        self.align(8);
+        self.data.extend(v.to_le_bytes());
+        self
+    }
+
+    /// A `string`: its length with the terminating NUL, the bytes, the NUL.
+    pub fn string(&mut self, v: &str) -> &mut Self {
+        self.u32(v.len() as u32 + 1);
+        self.data.extend(v.as_bytes());
+        self.data.push(0);
+        self
+    }
+
+    /// A `uint8[]`.
+    pub fn byte_sequence(&mut self, v: &[u8]) -> &mut Self {
+        self.u32(v.len() as u32);
+        self.data.extend(v);
+        self
+    }
+
+    /// A `float64[]`.
+    pub fn f64_sequence(&mut self, v: &[f64]) -> &mut Self {
+        self.u32(v.len() as u32);
+        self.f64_array(v)
+    }
+
+    /// A `float64[N]`: the elements alone.
+    pub fn f64_array(&mut self, v: &[f64]) -> &mut Self {
+        for x in v {
+            self.f64(*x);
+        }
+        self
+    }
+
+    /// A `std_msgs/msg/Header` stamped `stamp_ns`.
+    pub fn header(&mut self, stamp_ns: u64, frame_id: &str) -> &mut Self {
+        let sec = i32::try_from(stamp_ns / 1_000_000_000).unwrap_or(i32::MAX);
+        self.i32(sec)
+            .u32((stamp_ns % 1_000_000_000) as u32)
+            .string(frame_id)
+    }
+
+    /// The payload.
+    pub fn finish(self) -> Vec<u8> {
+        self.data
+    }
+}
+
+/// A `sensor_msgs/msg/Image` of 8-bit grey pixels (`mono8`).
+pub fn encode_mono8(stamp_ns: u64, frame_id: &str, image: &GrayImage) -> Vec<u8> {
+    let mut w = CdrWriter::new();
+    w.header(stamp_ns, frame_id)
+        .u32(image.height())
+        .u32(image.width())
+        .string("mono8")
+        .u8(0)
+        .u32(image.width())
+        .byte_sequence(image.as_raw());
+    w.finish()
+}
+
+/// A `sensor_msgs/msg/CompressedImage` holding `data` encoded as `format` (`jpeg`, `png`).
+pub fn encode_compressed(stamp_ns: u64, frame_id: &str, format: &str, data: &[u8]) -> Vec<u8> {
+    let mut w = CdrWriter::new();
+    w.header(stamp_ns, frame_id)
+        .string(format)
+        .byte_sequence(data);
+    w.finish()
+}
+
+/// A `sensor_msgs/msg/CameraInfo` of a pinhole camera with OpenCV's `plumb_bob` distortion
+/// (no binning, no region of interest).
+pub fn encode_camera_info(
+    stamp_ns: u64,
+    frame_id: &str,
+    camera: &crate::perception::camera::CameraModel,
+) -> Vec<u8> {
+    let c = camera;
+    let k = [c.fx, 0.0, c.cx, 0.0, c.fy, c.cy, 0.0, 0.0, 1.0];
+    let r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+    let p = [
+        c.fx, 0.0, c.cx, 0.0, 0.0, c.fy, c.cy, 0.0, 0.0, 0.0, 1.0, 0.0,
+    ];
+    let mut w = CdrWriter::new();
+    w.header(stamp_ns, frame_id)
+        .u32(c.height)
+        .u32(c.width)
+        .string("plumb_bob")
+        .f64_sequence(&c.distortion.as_array())
+        .f64_array(&k)
+        .f64_array(&r)
+        .f64_array(&p)
+        .u32(0)
+        .u32(0);
+    // roi: x_offset, y_offset, height, width, do_rectify.
+    w.u32(0).u32(0).u32(0).u32(0).u8(0);
+    w.finish()
+}
+
+/// A `geometry_msgs/msg/PoseStamped` of `pose` (the child's pose in `frame_id`).
+pub fn encode_pose_stamped(
+    stamp_ns: u64,
+    frame_id: &str,
+    pose: &nalgebra::Isometry3<f64>,
+) -> Vec<u8> {
+    let (t, q) = (pose.translation.vector, pose.rotation);
+    let mut w = CdrWriter::new();
+    w.header(stamp_ns, frame_id)
+        .f64_array(&[t.x, t.y, t.z])
+        .f64_array(&[q.i, q.j, q.k, q.w]);
+    w.finish()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn written_messages_read_back() {
+        let mut img = GrayImage::new(3, 2);
+        img.as_mut().copy_from_slice(&[1, 2, 3, 4, 5, 6]);
+        let (h, raw) = decode_image(&encode_mono8(5_000_000_007, "cam0", &img)).unwrap();
+        assert_eq!(
+            (h.stamp_ns, h.frame_id.as_str()),
+            (Some(5_000_000_007), "cam0")
+        );
+        assert_eq!(raw.to_gray().unwrap(), img);
+        let (h, format, data) =
+            decode_compressed(&encode_compressed(9, "cam0", "jpeg", &[7, 8])).unwrap();
+        assert_eq!(
+            (h.stamp_ns, format.as_str(), data),
+            (Some(9), "jpeg", vec![7, 8])
+        );
+        let mut camera =
+            crate::perception::camera::CameraModel::pinhole(640, 480, 500.0, 501.0, 319.5, 239.5);
+        camera.distortion.k1 = -0.1;
+        let info = decode_camera_info(&encode_camera_info(0, "cam0", &camera)).unwrap();
+        assert_eq!((info.width, info.height), (640, 480));
+        assert_eq!(
+            info.k,
+            [500.0, 0.0, 319.5, 0.0, 501.0, 239.5, 0.0, 0.0, 1.0]
+        );
+        assert_eq!(info.d, camera.distortion.as_array().to_vec());
+        assert_eq!(info.distortion_model, "plumb_bob");
+    }
+
+    #[test]
+    fn a_pose_stamped_by_hand() {
+        let pose = nalgebra::Isometry3::translation(1.0, 2.0, 3.0);
+        let b = encode_pose_stamped(1_000_000_002, "world", &pose);
+        // header 4, sec @4, nanosec @8, "world\0" len @12 = 6, @16..22, then padding to a
+        // multiple of 8 from the header's end (22 - 4 = 18 -> 24, i.e. @28), and seven
+        // float64 (x, y, z, qx, qy, qz, qw) @28..84.
+        assert_eq!(b.len(), 84);
+        assert_eq!(&b[4..8], &1i32.to_le_bytes());
+        assert_eq!(&b[8..12], &2u32.to_le_bytes());
+        assert_eq!(&b[12..16], &6u32.to_le_bytes());
+        assert_eq!(&b[16..22], b"world\0");
+        assert!(b[22..28].iter().all(|&x| x == 0));
+        assert_eq!(&b[28..36], &1.0f64.to_le_bytes());
+        assert_eq!(&b[44..52], &3.0f64.to_le_bytes());
+        assert_eq!(&b[76..84], &1.0f64.to_le_bytes());
+    }
 
     /// `sensor_msgs/msg/Image` 2x1 mono8, stamp 5 s + 7 ns, frame "cam", little endian,
     /// laid out by hand: header (4), sec @4, nanosec @8, frame_id len @12 = 4, "cam\0" @16,

@@ -24,8 +24,8 @@
 //! their names being their time stamps.
 
 use super::{
-    read_yaml, DatasetError, DatasetSpec, FrameItem, FrameTruth, Payload, PoseRecord, RawFrame,
-    Skip, SkipReason, TagGroundTruth, TimeOrder,
+    read_yaml, DatasetError, DatasetSpec, FrameItem, FrameTruth, FrameWriter, Payload, PoseRecord,
+    RawFrame, Skip, SkipReason, TagGroundTruth, TimeOrder,
 };
 use crate::perception::camera::{CameraModel, Distortion};
 use crate::perception::error::CameraMount;
@@ -641,12 +641,14 @@ impl EurocWriter {
     pub fn frames(&self) -> usize {
         self.frames
     }
+}
 
+impl FrameWriter for EurocWriter {
     /// Writes one frame and its ground truth.
     ///
     /// # Errors
     /// [`DatasetError::Io`] when a file cannot be written.
-    pub fn write(
+    fn write(
         &mut self,
         timestamp_ns: u64,
         image: &GrayImage,
@@ -711,7 +713,7 @@ impl EurocWriter {
     ///
     /// # Errors
     /// [`DatasetError::Io`] when a file cannot be written.
-    pub fn finish(mut self) -> Result<usize, DatasetError> {
+    fn finish(&mut self) -> Result<usize, DatasetError> {
         for w in [&mut self.index, &mut self.body, &mut self.tags] {
             w.flush().map_err(io_err(&self.dir))?;
         }

@@ -17,6 +17,7 @@
 //! Time stamps are integer nanoseconds (`timestamp_ns`), as in EuRoC and ROS.
 
 pub mod annotate;
+pub mod bag;
 pub mod cdr;
 pub mod euroc;
 pub mod mcap;
@@ -258,6 +259,28 @@ pub struct FrameTruth {
     pub T_world_body: Option<Isometry3<f64>>,
     /// The tags in view (only those recorded; a frame with truth but no tag saw none).
     pub tags: Vec<TagGroundTruth>,
+}
+
+/// Writes recorded frames with their ground truth: a dataset folder
+/// ([`euroc::EurocWriter`]) or a ROS 2 bag ([`bag::BagWriter`]).
+pub trait FrameWriter {
+    /// Writes one frame, exposed at `timestamp_ns`, and its ground truth.
+    ///
+    /// # Errors
+    /// [`DatasetError::Io`] naming the file that cannot be written.
+    fn write(
+        &mut self,
+        timestamp_ns: u64,
+        image: &GrayImage,
+        truth: &FrameTruth,
+    ) -> Result<(), DatasetError>;
+
+    /// Writes out what is buffered (and a bag's summary); returns the frames written. Call
+    /// it once, after the last frame.
+    ///
+    /// # Errors
+    /// [`DatasetError::Io`] naming the file that cannot be written.
+    fn finish(&mut self) -> Result<usize, DatasetError>;
 }
 
 /// Where a frame's image is and how it is encoded, before decoding.
