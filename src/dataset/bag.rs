@@ -264,3 +264,47 @@ impl FrameWriter for BagWriter {
         Ok(self.frames)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::perception::apriltag::TagFamily;
+    use crate::perception::camera::CameraModel;
+    use crate::perception::error::CameraMount;
+
+    fn spec() -> DatasetSpec {
+        DatasetSpec {
+            name: "t".into(),
+            description: String::new(),
+            tag_family: TagFamily::Tag36h11,
+            tags: vec![super::super::TagSpec {
+                id: 0,
+                size_m: 0.12,
+            }],
+            target_id: Some(0),
+        }
+    }
+
+    #[test]
+    fn a_bag_is_named_mcap_and_never_overwritten() {
+        let tmp = tempfile::tempdir().unwrap();
+        let camera = CameraModel::pinhole(64, 48, 50.0, 50.0, 31.5, 23.5);
+        let sensor = SensorYaml::new(&camera, &CameraMount::default(), 15.0, "test");
+        let png = ImageFormat::Png;
+        let e = BagWriter::create(&tmp.path().join("rec.bag"), &spec(), &sensor, png)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("rec.bag") && e.contains(".mcap"), "{e}");
+        let bag = tmp.path().join("rec.mcap");
+        let mut w = BagWriter::create(&bag, &spec(), &sensor, png).unwrap();
+        assert_eq!(w.finish().unwrap(), 0);
+        assert!(SidecarYaml::path_for(&bag).exists());
+        let e = BagWriter::create(&bag, &spec(), &sensor, png)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("rec.mcap") && e.contains("already exists"),
+            "{e}"
+        );
+    }
+}

@@ -1131,6 +1131,22 @@ mod tests {
     }
 
     #[test]
+    fn a_log_that_cannot_be_created_names_its_file() {
+        let tmp = tempfile::tempdir().unwrap();
+        let missing = tmp.path().join("no-such-dir");
+        let scene = Scene::default();
+        let camera = CameraModel::pinhole(640, 480, 500.0, 500.0, 319.5, 239.5);
+        let setup = McapSetup {
+            scene: &scene,
+            camera: &camera,
+            T_body_cam: Isometry3::identity(),
+            settings: McapSettings::default(),
+        };
+        let e = McapLog::create(&missing, &setup).unwrap_err().to_string();
+        assert!(e.contains("no-such-dir/run.mcap"), "{e}");
+    }
+
+    #[test]
     fn nanos_round_trip_the_run_loop_times() {
         for ns in [0u64, 20_000_000, 68_620_000_000, 400_000_000_000] {
             assert_eq!(nanos(ns as f64 / 1e9), ns);
