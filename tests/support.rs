@@ -14,6 +14,18 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 
+/// The Python of `.venv` (made by `scripts/setup`), whose packages are independent
+/// implementations the tests compare against (the `mcap` reader and writer).
+pub fn venv_python() -> PathBuf {
+    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.venv/bin/python"));
+    assert!(
+        p.exists(),
+        "{} is missing: run scripts/setup (it makes the Python environment the tests use)",
+        p.display()
+    );
+    p
+}
+
 /// Runs the `quadboat` binary built for these tests with `args`, capturing its output.
 pub fn quadboat(args: &[&str]) -> Output {
     quadboat_in(Path::new("."), args)
@@ -237,17 +249,6 @@ pub fn run_sim(file: &quadboat::sim::scenario::SimMission, seed: Option<u64>) ->
     let out = quadboat::sim::scenario::run_mission(file, &dir, seed, &mut rows, |_| {})
         .expect("the mission starts");
     Ran { out, rows }
-}
-
-/// The Python of the test environment (`.venv`, made by scripts/setup).
-pub fn venv_python() -> PathBuf {
-    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.venv/bin/python"));
-    assert!(
-        p.exists(),
-        "{} is missing: run scripts/setup (it makes the Python environment the tests use)",
-        p.display()
-    );
-    p
 }
 
 #[cfg(test)]

@@ -1,10 +1,14 @@
 //! `quadboat record`: runs a mission with rendered perception and writes its camera frames
-//! and ground truth as a dataset folder (EuRoC layout, see `quadboat::dataset::euroc`).
+//! and ground truth as a dataset folder (EuRoC layout, see `quadboat::dataset::euroc`), or
+//! with `--bag` as a ROS 2 bag (see `quadboat::dataset::bag`).
 
 use anyhow::Context;
 use clap::Args;
+use quadboat::dataset::bag::BagWriter;
 use quadboat::dataset::euroc::{EurocWriter, ImageFormat, SensorYaml};
-use quadboat::dataset::{DatasetSpec, FrameTruth, TagGroundTruth, TagSpec};
+use quadboat::dataset::{
+    DatasetSpec, FrameTruth, FrameWriter, SidecarYaml, TagGroundTruth, TagSpec,
+};
 use quadboat::perception::pipeline::PerceptionMode;
 use quadboat::sim::scenario::{run_mission_recording, SimMission};
 use quadboat::telemetry::Discard;
@@ -17,9 +21,14 @@ use std::process::ExitCode;
 pub struct RecordArgs {
     /// The mission file (YAML); its perception runs in `rendered` mode whatever it says.
     pub mission: PathBuf,
-    /// The dataset folder to write (must not hold a dataset yet).
+    /// The dataset folder to write (must not hold a dataset yet); with `--bag`, the bag file
+    /// (`NAME.mcap`, its sidecar `NAME.yaml` beside it; neither may exist yet).
     #[arg(long)]
     pub out: PathBuf,
+    /// Write a ROS 2 bag (MCAP, CDR): `png` frames as `sensor_msgs/Image` (mono8), `jpg` as
+    /// `sensor_msgs/CompressedImage`, with `CameraInfo` and the body pose ground truth.
+    #[arg(long)]
+    pub bag: bool,
     /// Seed, instead of the mission's.
     #[arg(long)]
     pub seed: Option<u64>,
@@ -51,11 +60,22 @@ impl RecordArgs {
             anyhow::bail!("--quality {}: expected 1 to 100", self.quality);
         }
         let mut file = SimMission::load(&self.mission).context("loading the mission")?;
-        super::output::check_output_dir(
-            "--out",
-            &self.out,
-            super::output::Existing::forced(self.force),
-        )?;
+        if self.bag {
+            // A bag is a file: its folder may hold others; the bag itself is never overwritten
+            // unless forced.
+            let parent = self.out.parent().filter(|p| !p.as_os_str().is_empty());
+            super::output::check_output_dir(
+                "--out",
+                parent.unwrap_or(Path::new(".")),
+                super::output::Existing::WriteInto,
+            )?;
+        } else {
+            super::output::check_output_dir(
+                "--out",
+                &self.out,
+                super::output::Existing::forced(self.force),
+            )?;
+        }
         let perception = &mut file.mission.perception;
         perception.mode = PerceptionMode::Rendered;
         // Every camera frame drawn whole: no tracking window, no skipped search frames.
@@ -78,10 +98,11 @@ impl RecordArgs {
         let dataset = DatasetSpec {
             name: spec.name.clone(),
             description: format!(
-                "recorded by `quadboat record {} --every {} --format {}{}` (seed {})",
+                "recorded by `quadboat record {} --every {} --format {}{}{}` (seed {})",
                 self.mission.display(),
                 self.every,
                 self.format,
+                if self.bag { " --bag" } else { "" },
                 if self.format == "png" {
                     String::new()
                 } else {
@@ -112,9 +133,13 @@ impl RecordArgs {
             ImageFormat::Jpeg(self.quality)
         };
         if self.force {
-            remove_dataset(&self.out)?;
+            remove_old_recording(&self.out, self.bag)?;
         }
-        let mut writer = EurocWriter::create(&self.out, &dataset, &sensor, format)?;
+        let mut writer: Box<dyn FrameWriter> = if self.bag {
+            Box::new(BagWriter::create(&self.out, &dataset, &sensor, format)?)
+        } else {
+            Box::new(EurocWriter::create(&self.out, &dataset, &sensor, format)?)
+        };
         let mut seen = 0usize;
         let mut write_error: Option<anyhow::Error> = None;
         let output = run_mission_recording(
@@ -170,11 +195,20 @@ impl RecordArgs {
     }
 }
 
-/// Removes the dataset folders `record` writes (`cam0/`, `groundtruth/`) from `dir`, for
-/// `--force`; other files are left.
-fn remove_dataset(dir: &Path) -> anyhow::Result<()> {
+/// Removes what an earlier `record` wrote at `out`, for `--force`: a bag and its sidecar
+/// (`--bag`), or a dataset folder's `cam0/` and `groundtruth/`; other files are left.
+fn remove_old_recording(out: &Path, bag: bool) -> anyhow::Result<()> {
+    if bag {
+        for file in [out.to_path_buf(), SidecarYaml::path_for(out)] {
+            if file.is_file() {
+                std::fs::remove_file(&file)
+                    .with_context(|| format!("removing the old bag's {}", file.display()))?;
+            }
+        }
+        return Ok(());
+    }
     for sub in ["cam0", "groundtruth"] {
-        let path = dir.join(sub);
+        let path = out.join(sub);
         if path.is_dir() {
             std::fs::remove_dir_all(&path)
                 .with_context(|| format!("removing the old dataset's {}", path.display()))?;

@@ -4,9 +4,9 @@ use anyhow::Context;
 use clap::Args;
 use quadboat::mission::report::{finish_report, settle_table, steps_table, Summary};
 use quadboat::mission::runner::Outcome;
-use quadboat::mission::runner::{run, Progress};
-use quadboat::sim::scenario::{build, SimMission};
-use quadboat::telemetry::RunRecorder;
+use quadboat::mission::runner::Progress;
+use quadboat::sim::scenario::{build, create_mcap_log, run_with_frames, SimMission};
+use quadboat::telemetry::{Both, McapSettings, RunRecorder};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -29,6 +29,10 @@ pub struct RunArgs {
     /// replaced).
     #[arg(long)]
     pub force: bool,
+    /// Write every N-th whole rendered camera frame into `run.mcap` (1 = all; rendered
+    /// perception only).
+    #[arg(long, default_value_t = quadboat::telemetry::mcap_log::DEFAULT_FRAMES_EVERY)]
+    pub mcap_frames_every: usize,
 }
 
 /// The directory of a mission file, for relative paths in it.
@@ -66,6 +70,9 @@ pub fn timestamp() -> String {
 impl RunArgs {
     /// Runs the mission and prints its summary.
     pub fn execute(self) -> anyhow::Result<ExitCode> {
+        let settings =
+            McapSettings::new(self.mcap_frames_every, McapSettings::default().jpeg_quality)
+                .context("--mcap-frames-every")?;
         let file = SimMission::load(&self.mission).context("loading the mission")?;
         let spec = &file.mission;
         let out_dir = self.out.clone().unwrap_or_else(|| {
@@ -81,14 +88,17 @@ impl RunArgs {
             .with_context(|| format!("starting {}", self.mission.display()))?;
         // Created only once the plant is built: input it cannot start with leaves nothing.
         let existed = out_dir.exists();
-        let mut recorder = RunRecorder::create(&out_dir)
+        let recorder = RunRecorder::create(&out_dir)
             .with_context(|| format!("creating the output directory {}", out_dir.display()))?;
+        let mcap = create_mcap_log(&out_dir, spec, &start, settings)
+            .with_context(|| format!("creating the MCAP log in {}", out_dir.display()))?;
+        let mut sinks = Both(recorder, mcap);
         let terminal = std::io::stderr().is_terminal();
         let progress = progress_printer(terminal, self.quiet);
-        let output = match run(spec, start, plant, &mut recorder, progress, |_| {}) {
+        let output = match run_with_frames(spec, start, plant, &mut sinks, progress) {
             Ok(output) => output,
             Err(e) => {
-                drop(recorder);
+                drop(sinks);
                 if !existed {
                     let _ = std::fs::remove_dir_all(&out_dir);
                 }
@@ -98,8 +108,12 @@ impl RunArgs {
         if terminal && !self.quiet {
             eprintln!();
         }
+        // The report first: a failed MCAP log loses none of it.
+        let Both(recorder, mcap) = sinks;
         let (summary, _files) = finish_report(recorder, &output)
             .with_context(|| format!("writing the report into {}", out_dir.display()))?;
+        mcap.finish()
+            .with_context(|| format!("writing the MCAP log into {}", out_dir.display()))?;
         print_summary(&summary, &out_dir)?;
         Ok(match summary.outcome {
             Outcome::Success => ExitCode::SUCCESS,

@@ -18,7 +18,9 @@ use crate::config::{ConfigError, RangeError, Validate};
 use crate::mission::runner::{run, Progress, RunError, RunOutput, RunStart};
 use crate::mission::spec::{MissionSpec, StepAction};
 use crate::model::Pose2;
+use crate::perception::pipeline::PerceptionMode;
 use crate::plant::faults::{FaultyPlant, Stream};
+use crate::plant::Plant;
 use crate::sim::camera::RecordedFrame;
 use crate::sim::environment::EnvironmentParams;
 use crate::sim::geometry::Obb;
@@ -26,7 +28,8 @@ use crate::sim::plant::{CaptureParams, SimParams, SimPlant};
 use crate::sim::realism::SimSection;
 use crate::sim::sensors::PoseFixParams;
 use crate::sim::world::{Boundary, Obstacle, TargetParams, WorldParams, Zone};
-use crate::telemetry::{Scene, TelemetrySink};
+use crate::telemetry::mcap_log::McapSetup;
+use crate::telemetry::{McapLog, McapSettings, Scene, TelemetrySink, WriteError};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -306,7 +309,7 @@ pub fn run_mission(
 ) -> Result<RunOutput, RunError> {
     let spec = &file.mission;
     let (plant, start) = build(file, mission_dir, seed.unwrap_or(spec.seed))?;
-    run(spec, start, plant, sink, progress, |_| {})
+    run(spec, start, plant, sink, progress, |_, _| {})
 }
 
 /// [`run_mission`], handing each whole rendered camera frame (rendered perception mode)
@@ -325,9 +328,54 @@ pub fn run_mission_recording(
     let spec = &file.mission;
     let (mut plant, start) = build(file, mission_dir, seed.unwrap_or(spec.seed))?;
     plant.inner_mut().record_frames();
-    run(spec, start, plant, sink, progress, |p| {
+    run(spec, start, plant, sink, progress, |p, _| {
         if let Some(frame) = p.inner_mut().take_recorded_frame() {
             on_frame(frame);
+        }
+    })
+}
+
+/// Starts `dir/run.mcap` for a run of `spec` from `start`: its scene, the camera model and
+/// mount of the mission's camera section.
+///
+/// # Errors
+/// [`WriteError`] naming the file.
+pub fn create_mcap_log(
+    dir: &Path,
+    spec: &MissionSpec,
+    start: &RunStart,
+    settings: McapSettings,
+) -> Result<McapLog, WriteError> {
+    let camera = crate::sim::camera::camera_model(&spec.camera);
+    let setup = McapSetup {
+        scene: &start.scene,
+        camera: &camera,
+        T_body_cam: spec.camera.mount().T_body_cam,
+        settings,
+    };
+    McapLog::create(dir, &setup)
+}
+
+/// Runs `spec` on a plant [`build`] made, as [`run_mission`] does, and hands every whole
+/// rendered camera frame (rendered perception mode) to `sink` as well
+/// ([`TelemetrySink::camera_frame`]), for `run.mcap`. Keeping the frames changes nothing
+/// else of the run.
+///
+/// # Errors
+/// As [`run_mission`].
+pub fn run_with_frames(
+    spec: &MissionSpec,
+    start: RunStart,
+    mut plant: FaultyPlant<SimPlant>,
+    sink: &mut dyn TelemetrySink,
+    progress: impl FnMut(&Progress),
+) -> Result<RunOutput, RunError> {
+    if spec.perception.mode == PerceptionMode::Rendered {
+        plant.inner_mut().record_frames();
+    }
+    run(spec, start, plant, sink, progress, |p, sink| {
+        if let Some(f) = p.inner_mut().take_recorded_frame() {
+            sink.camera_frame(p.time().0, f.time.0, &f.frame.image);
         }
     })
 }
