@@ -650,3 +650,26 @@ fn the_readme_command_table_matches_the_help() {
         rows.keys()
     );
 }
+
+/// RESULTS.md's generated tables (all but the pickups over seeds, which take minutes) match
+/// a fresh run of their missions with this build: no committed row is stale.
+#[test]
+fn the_generated_results_tables_match_a_fresh_run() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = std::process::Command::new("python3")
+        .arg(root.join("scripts/results"))
+        .args(["--check", "--quadboat", env!("CARGO_BIN_EXE_quadboat")])
+        .output()
+        .expect("python3 runs scripts/results");
+    assert!(
+        out.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        said.contains("4 generated tables of RESULTS.md match"),
+        "{said}"
+    );
+}
