@@ -13,8 +13,8 @@ use crate::eval::stats::{wilson_interval, TimeStats, Z95};
 use crate::mission::runner::FailureReason;
 use crate::report::campaign::write_campaign_page;
 use crate::telemetry::plot::{
-    padded, render, text, tick_decimals, tick_label, Figure, PlotError, PlotFiles, PlotSize, FONT,
-    LABEL_PX, MARGIN_PX, SERIES, TITLE_PX, X_LABEL_AREA_PX, Y_LABEL_AREA_PX,
+    draw_legend, padded, render, text, tick_decimals, tick_label, Figure, PlotError, PlotFiles,
+    PlotSize, FONT, LABEL_PX, MARGIN_PX, SERIES, TITLE_PX, X_LABEL_AREA_PX, Y_LABEL_AREA_PX,
 };
 use crate::telemetry::table::{Align, Table};
 use crate::telemetry::writer::{write_json, write_text, WriteError};
@@ -774,14 +774,7 @@ impl Figure for SuccessCurve {
             }
         }
         if (2..=MAX_LEGEND_CURVES).contains(&self.curves.len()) {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::LowerLeft)
-                .label_font((FONT, LABEL_PX))
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(120, 120, 120))
-                .draw()
-                .map_err(text)?;
+            draw_legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
         }
         Ok(())
     }

@@ -8,9 +8,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::plot::{
-    padded, render, step_spans, text, tick_decimals, tick_label, Figure, Panel, PlotError,
-    PlotFiles, PlotSize, Stacked, FONT, LABEL_PX, MARGIN_PX, SERIES, TITLE_PX, X_LABEL_AREA_PX,
-    Y_LABEL_AREA_PX,
+    draw_legend, padded, render, step_spans, text, tick_decimals, tick_label, Figure, Panel,
+    PlotError, PlotFiles, PlotSize, Stacked, FONT, LABEL_PX, MARGIN_PX, SERIES, TITLE_PX,
+    X_LABEL_AREA_PX, Y_LABEL_AREA_PX,
 };
 use super::record::TelemetryRow;
 
@@ -97,14 +97,7 @@ impl Figure for LegPlane {
                 .label(label)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font((FONT, LABEL_PX))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(120, 120, 120))
-            .draw()
-            .map_err(text)?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         Ok(())
     }
 }
