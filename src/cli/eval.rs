@@ -189,7 +189,11 @@ fn print_summary(summary: &CampaignSummary, out_dir: &Path) -> anyhow::Result<()
             .collect();
         writeln!(stdout, "failures: {}", causes.join(", "))?;
     }
-    writeln!(stdout, "Report: {}", out_dir.join("report.md").display())?;
+    writeln!(
+        stdout,
+        "Report: {} (and report.html beside it)",
+        out_dir.join("report.md").display()
+    )?;
     Ok(())
 }
 
