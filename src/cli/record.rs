@@ -60,22 +60,7 @@ impl RecordArgs {
             anyhow::bail!("--quality {}: expected 1 to 100", self.quality);
         }
         let mut file = SimMission::load(&self.mission).context("loading the mission")?;
-        if self.bag {
-            // A bag is a file: its folder may hold others; the bag itself is never overwritten
-            // unless forced.
-            let parent = self.out.parent().filter(|p| !p.as_os_str().is_empty());
-            super::output::check_output_dir(
-                "--out",
-                parent.unwrap_or(Path::new(".")),
-                super::output::Existing::WriteInto,
-            )?;
-        } else {
-            super::output::check_output_dir(
-                "--out",
-                &self.out,
-                super::output::Existing::forced(self.force),
-            )?;
-        }
+        self.check_output()?;
         let perception = &mut file.mission.perception;
         perception.mode = PerceptionMode::Rendered;
         // Every camera frame drawn whole: no tracking window, no skipped search frames.
@@ -86,41 +71,7 @@ impl RecordArgs {
         let camera = quadboat::sim::camera::camera_model(cam);
         let mount = cam.mount();
         let rate_hz = cam.rate_hz / self.every as f64;
-        let targets = &spec.world.targets;
-        let tags: Vec<_> = targets.iter().flat_map(|t| t.tags.iter()).collect();
-        let first = tags
-            .first()
-            .with_context(|| format!("{}: no target has a tag", self.mission.display()))?;
-        let family = first
-            .family
-            .parse()
-            .with_context(|| format!("{}: tag family", self.mission.display()))?;
-        let dataset = DatasetSpec {
-            name: spec.name.clone(),
-            description: format!(
-                "recorded by `quadboat record {} --every {} --format {}{}{}` (seed {})",
-                self.mission.display(),
-                self.every,
-                self.format,
-                if self.bag { " --bag" } else { "" },
-                if self.format == "png" {
-                    String::new()
-                } else {
-                    format!(" --quality {}", self.quality)
-                },
-                self.seed.unwrap_or(spec.seed)
-            ),
-            tag_family: family,
-            tags: tags
-                .iter()
-                .filter(|t| t.family == first.family)
-                .map(|t| TagSpec {
-                    id: t.id,
-                    size_m: t.size_m,
-                })
-                .collect(),
-            target_id: Some(first.id),
-        };
+        let dataset = self.dataset_spec(spec)?;
         let sensor = SensorYaml::new(
             &camera,
             &mount,
@@ -192,6 +143,74 @@ impl RecordArgs {
             return Ok(ExitCode::from(1));
         }
         Ok(ExitCode::SUCCESS)
+    }
+}
+
+impl RecordArgs {
+    /// Refuses an output that cannot take the recording: for a bag its folder (which may
+    /// hold other files; the bag itself is never overwritten unless forced), for a dataset
+    /// the folder under the output-folder policy.
+    fn check_output(&self) -> anyhow::Result<()> {
+        if self.bag {
+            // A bag is a file: its folder may hold others; the bag itself is never overwritten
+            // unless forced.
+            let parent = self.out.parent().filter(|p| !p.as_os_str().is_empty());
+            super::output::check_output_dir(
+                "--out",
+                parent.unwrap_or(Path::new(".")),
+                super::output::Existing::WriteInto,
+            )?;
+        } else {
+            super::output::check_output_dir(
+                "--out",
+                &self.out,
+                super::output::Existing::forced(self.force),
+            )?;
+        }
+        Ok(())
+    }
+
+    /// The dataset's description: its name, how it was recorded, the tags of the first
+    /// tagged target's family.
+    fn dataset_spec(
+        &self,
+        spec: &quadboat::mission::spec::MissionSpec,
+    ) -> anyhow::Result<DatasetSpec> {
+        let targets = &spec.world.targets;
+        let tags: Vec<_> = targets.iter().flat_map(|t| t.tags.iter()).collect();
+        let first = tags
+            .first()
+            .with_context(|| format!("{}: no target has a tag", self.mission.display()))?;
+        let family = first
+            .family
+            .parse()
+            .with_context(|| format!("{}: tag family", self.mission.display()))?;
+        Ok(DatasetSpec {
+            name: spec.name.clone(),
+            description: format!(
+                "recorded by `quadboat record {} --every {} --format {}{}{}` (seed {})",
+                self.mission.display(),
+                self.every,
+                self.format,
+                if self.bag { " --bag" } else { "" },
+                if self.format == "png" {
+                    String::new()
+                } else {
+                    format!(" --quality {}", self.quality)
+                },
+                self.seed.unwrap_or(spec.seed)
+            ),
+            tag_family: family,
+            tags: tags
+                .iter()
+                .filter(|t| t.family == first.family)
+                .map(|t| TagSpec {
+                    id: t.id,
+                    size_m: t.size_m,
+                })
+                .collect(),
+            target_id: Some(first.id),
+        })
     }
 }
 
