@@ -1,7 +1,8 @@
 //! A CDR (OMG Common Data Representation, as ROS 2 serialises messages) reader for the few
 //! `sensor_msgs` messages a recording needs: `Image`, `CompressedImage` and `CameraInfo`; and
 //! a writer ([`CdrWriter`], little endian) with the encoders of those and of
-//! `geometry_msgs/msg/PoseStamped` that `quadboat record --bag` writes.
+//! `geometry_msgs/msg/PoseStamped` that `quadboat record --bag` writes. The reader and the
+//! writer are also the primitives of the ROS 2 message codecs of [`crate::ros::msgs`].
 //!
 //! A payload opens with a 4-byte encapsulation header: byte 1 is `0x00` for big endian and
 //! `0x01` for little endian (`CDR_BE`/`CDR_LE`; bytes 2-3 are options). Every primitive is
@@ -31,6 +32,14 @@ pub enum CdrError {
     /// A string is not NUL-terminated UTF-8.
     #[error("string field {0} is not NUL-terminated UTF-8")]
     BadString(&'static str),
+    /// A time field is before the epoch where only later times are meaningful.
+    #[error("time field {field} is negative ({sec} s)")]
+    NegativeTime {
+        /// The field read.
+        field: &'static str,
+        /// Its seconds.
+        sec: i32,
+    },
 }
 
 /// Reads CDR primitives in order.
@@ -72,6 +81,30 @@ impl<'a> CdrReader<'a> {
         self.pos
     }
 
+    /// The bytes left after the current position.
+    pub fn remaining(&self) -> usize {
+        self.data.len() - self.pos
+    }
+
+    /// Checks, before reading a sequence of `count` elements of at least `min_size` bytes
+    /// each, that the payload can hold them (so a corrupt count fails at once).
+    fn check_count(
+        &self,
+        count: usize,
+        min_size: usize,
+        field: &'static str,
+    ) -> Result<(), CdrError> {
+        let need = count.saturating_mul(min_size);
+        if need > self.remaining() {
+            return Err(CdrError::Truncated {
+                field,
+                at: self.pos,
+                need: need - self.remaining(),
+            });
+        }
+        Ok(())
+    }
+
     fn take(&mut self, n: usize, align: usize, field: &'static str) -> Result<&'a [u8], CdrError> {
         // Alignment counts from the end of the 4-byte header.
         let rel = self.pos - 4;
@@ -109,6 +142,14 @@ impl<'a> CdrReader<'a> {
     /// [`CdrError::Truncated`].
     pub fn u8(&mut self, field: &'static str) -> Result<u8, CdrError> {
         Ok(self.take(1, 1, field)?[0])
+    }
+
+    /// A `bool`: any non-zero byte is true.
+    ///
+    /// # Errors
+    /// [`CdrError::Truncated`].
+    pub fn bool(&mut self, field: &'static str) -> Result<bool, CdrError> {
+        Ok(self.u8(field)? != 0)
     }
 
     /// A `uint32`.
@@ -168,14 +209,30 @@ impl<'a> CdrReader<'a> {
     /// [`CdrError::Truncated`].
     pub fn f64_sequence(&mut self, field: &'static str) -> Result<Vec<f64>, CdrError> {
         let n = self.u32(field)? as usize;
-        if n > self.data.len() {
-            return Err(CdrError::Truncated {
-                field,
-                at: self.pos,
-                need: n * 8,
-            });
-        }
+        self.check_count(n, 8, field)?;
         (0..n).map(|_| self.f64(field)).collect()
+    }
+
+    /// A `string[]` sequence: a `uint32` count, then the strings.
+    ///
+    /// # Errors
+    /// [`CdrError::Truncated`] or [`CdrError::BadString`].
+    pub fn string_sequence(&mut self, field: &'static str) -> Result<Vec<String>, CdrError> {
+        let n = self.u32(field)? as usize;
+        // Each string is at least its 4-byte length.
+        self.check_count(n, 4, field)?;
+        (0..n).map(|_| self.string(field)).collect()
+    }
+
+    /// A `builtin_interfaces/msg/Time` in nanoseconds since the epoch.
+    ///
+    /// # Errors
+    /// [`CdrError::Truncated`], or [`CdrError::NegativeTime`] for a time before the epoch.
+    pub fn time(&mut self, field: &'static str) -> Result<u64, CdrError> {
+        let sec = self.i32(field)?;
+        let nanosec = self.u32(field)?;
+        let s = u64::try_from(sec).map_err(|_| CdrError::NegativeTime { field, sec })?;
+        Ok(s * 1_000_000_000 + u64::from(nanosec))
     }
 
     /// A `float64[N]` array.
@@ -200,7 +257,11 @@ pub struct Header {
     pub frame_id: String,
 }
 
-fn header(r: &mut CdrReader<'_>) -> Result<Header, CdrError> {
+/// Reads a `std_msgs/msg/Header` (a negative stamp gives `stamp_ns: None`).
+///
+/// # Errors
+/// [`CdrError`] for a truncated header or a frame id that is not a string.
+pub fn header(r: &mut CdrReader<'_>) -> Result<Header, CdrError> {
     let sec = r.i32("header.stamp.sec")?;
     let nanosec = r.u32("header.stamp.nanosec")?;
     let frame_id = r.string("header.frame_id")?;
@@ -382,6 +443,12 @@ pub fn decode_camera_info(payload: &[u8]) -> Result<CameraInfo, CdrError> {
     let k = r.f64_array::<9>("k")?;
     let _r = r.f64_array::<9>("r")?;
     let _p = r.f64_array::<12>("p")?;
+    r.u32("binning_x")?;
+    r.u32("binning_y")?;
+    for field in ["roi.x_offset", "roi.y_offset", "roi.height", "roi.width"] {
+        r.u32(field)?;
+    }
+    r.u8("roi.do_rectify")?;
     Ok(CameraInfo {
         header,
         height,
@@ -423,6 +490,11 @@ impl CdrWriter {
     pub fn u8(&mut self, v: u8) -> &mut Self {
         self.data.push(v);
         self
+    }
+
+    /// A `bool`: 1 or 0.
+    pub fn bool(&mut self, v: bool) -> &mut Self {
+        self.u8(u8::from(v))
     }
 
     /// A `uint32`.
@@ -467,6 +539,22 @@ impl CdrWriter {
         self.f64_array(v)
     }
 
+    /// A `string[]`: the count, then each string.
+    pub fn string_sequence<S: AsRef<str>>(&mut self, v: &[S]) -> &mut Self {
+        self.u32(v.len() as u32);
+        for s in v {
+            self.string(s.as_ref());
+        }
+        self
+    }
+
+    /// A `builtin_interfaces/msg/Time` of `stamp_ns` since the epoch (seconds saturate at
+    /// `i32::MAX`, in 2038).
+    pub fn time(&mut self, stamp_ns: u64) -> &mut Self {
+        let sec = i32::try_from(stamp_ns / 1_000_000_000).unwrap_or(i32::MAX);
+        self.i32(sec).u32((stamp_ns % 1_000_000_000) as u32)
+    }
+
     /// A `float64[N]`: the elements alone.
     pub fn f64_array(&mut self, v: &[f64]) -> &mut Self {
         for x in v {
@@ -477,10 +565,7 @@ impl CdrWriter {
 
     /// A `std_msgs/msg/Header` stamped `stamp_ns`.
     pub fn header(&mut self, stamp_ns: u64, frame_id: &str) -> &mut Self {
-        let sec = i32::try_from(stamp_ns / 1_000_000_000).unwrap_or(i32::MAX);
-        self.i32(sec)
-            .u32((stamp_ns % 1_000_000_000) as u32)
-            .string(frame_id)
+        self.time(stamp_ns).string(frame_id)
     }
 
     /// The payload.
@@ -662,7 +747,8 @@ mod tests {
         for i in 1..=9 {
             b.extend(f64::from(i).to_be_bytes());
         }
-        b.extend([0u8; 8 * 21]);
+        b.extend([0u8; 8 * 21]); // r, p
+        b.extend([0u8; 4 * 6 + 1]); // binning_x, binning_y, roi
         let info = decode_camera_info(&b).unwrap();
         assert_eq!(info.header.stamp_ns, Some(1_000_000_002));
         assert_eq!((info.height, info.width), (3, 4));

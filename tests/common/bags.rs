@@ -103,5 +103,7 @@ pub fn camera_info_cdr(width: u32, height: u32, f_px: f64) -> Vec<u8> {
     for x in k.iter().chain(&r).chain(&p) {
         b.extend(x.to_le_bytes());
     }
+    // binning_x, binning_y, roi (x_offset, y_offset, height, width, do_rectify).
+    b.extend([0u8; 4 * 6 + 1]);
     b
 }
