@@ -53,6 +53,7 @@ pub mod model;
 pub mod perception;
 pub mod plant;
 pub mod report;
+pub mod ros;
 pub mod sim;
 pub mod telemetry;
 

@@ -1,0 +1,3 @@
+//! ROS 2 over Zenoh.
+
+pub mod msgs;
