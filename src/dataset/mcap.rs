@@ -10,7 +10,7 @@
 //! default looking-down one. A bag that breaks off part way gives the frames before the break
 //! and one [`Skip`] for the break.
 
-use super::cdr::{decode_camera_info, decode_compressed, decode_image};
+use super::cdr::{decode_camera_info, decode_compressed, decode_image, CameraInfo};
 use super::{
     Dataset, DatasetError, FrameItem, OpenOptions, Payload, RawFrame, SidecarYaml, Skip,
     SkipReason, TimeOrder,
@@ -235,6 +235,19 @@ pub fn open(path: &Path, options: &OpenOptions) -> Result<Dataset, DatasetError>
     })
 }
 
+/// The pinhole camera with its distortion that a `CameraInfo` describes.
+///
+/// # Errors
+/// What is wrong, for distortion coefficients of no known model or an invalid camera.
+pub fn camera_of_info(info: &CameraInfo) -> Result<CameraModel, String> {
+    let distortion = Distortion::from_coefficients(&info.d)?;
+    let k = info.k;
+    let mut camera = CameraModel::pinhole(info.width, info.height, k[0], k[4], k[2], k[5]);
+    camera.distortion = distortion;
+    crate::config::Validate::validate(&camera).map_err(|e| e.to_string())?;
+    Ok(camera)
+}
+
 /// The camera: the `CameraInfo` beside the image topic (same namespace), else the only one,
 /// else the sidecar's `sensor`.
 fn camera_of(
@@ -255,12 +268,7 @@ fn camera_of(
             message,
         };
         let info = decode_camera_info(payload).map_err(|e| invalid(e.to_string()))?;
-        let distortion = Distortion::from_coefficients(&info.d).map_err(invalid)?;
-        let k = info.k;
-        let mut camera = CameraModel::pinhole(info.width, info.height, k[0], k[4], k[2], k[5]);
-        camera.distortion = distortion;
-        crate::config::Validate::validate(&camera).map_err(|e| invalid(e.to_string()))?;
-        return Ok(camera);
+        return camera_of_info(&info).map_err(invalid);
     }
     match &side.sensor {
         Some(s) => Ok(s

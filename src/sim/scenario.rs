@@ -271,26 +271,42 @@ pub fn build(
     seed: u64,
 ) -> Result<(FaultyPlant<SimPlant>, RunStart), RunError> {
     let spec = &file.mission;
-    let vehicle = spec.resolve_vehicle(mission_dir)?;
-    let posture = spec.start.posture.posture(&vehicle);
-    let pose = start_pose(spec);
-    let plant = SimPlant::new(vehicle.clone(), sim_params(file), pose, posture, seed)?;
+    let start = run_start(file, mission_dir, seed)?;
+    let plant = SimPlant::new(
+        start.vehicle.clone(),
+        sim_params(file),
+        start.pose,
+        start.posture,
+        seed,
+    )?;
     let realism = file.scenario.sim.realism();
     let plant = FaultyPlant::new(plant, spec.faults.clone(), seed ^ FAULT_SEED)
         .with_latency(Stream::Camera, realism.camera_latency_s)
         .with_latency(Stream::PoseFix, realism.pose_fix_latency_s);
+    Ok((plant, start))
+}
+
+/// Where a run of `file` starts, whatever plant it runs on: the vehicle, the mission's start
+/// pose and posture, and the scene (the file's world, for the top view).
+///
+/// # Errors
+/// [`RunError`] for a bad vehicle file.
+pub fn run_start(file: &SimMission, mission_dir: &Path, seed: u64) -> Result<RunStart, RunError> {
+    let spec = &file.mission;
+    let vehicle = spec.resolve_vehicle(mission_dir)?;
+    let posture = spec.start.posture.posture(&vehicle);
+    let pose = start_pose(spec);
     let scene = Scene {
         footprint: footprint_outline(&crate::sim::plant::footprint(&vehicle, &posture)),
         ..scene_of(&file.scenario.world)
     };
-    let start = RunStart {
+    Ok(RunStart {
         vehicle,
         pose,
         posture,
         seed,
         scene,
-    };
-    Ok((plant, start))
+    })
 }
 
 /// Runs a mission in the simulator. `mission_dir` resolves relative paths; `seed` overrides
