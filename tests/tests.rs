@@ -17,6 +17,7 @@ mod realism;
 mod replay;
 mod report_html;
 mod rerun;
+mod ros;
 mod ros_msgs;
 mod sim;
 mod support;

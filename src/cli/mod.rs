@@ -11,6 +11,7 @@ pub mod progress;
 pub mod record;
 pub mod replay;
 pub mod run;
+pub mod sim;
 pub mod vehicle;
 
 /// Exit status for bad input (unreadable or invalid files, bad arguments).
@@ -32,7 +33,7 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Run a YAML mission in the simulator and write its report.
+    /// Run a YAML mission in the simulator (or on a ROS 2 plant) and write its report.
     Run(run::RunArgs),
     /// Run a Monte Carlo campaign of a mission (or merge shard outputs, or rerun one trial).
     Eval(eval::EvalArgs),
@@ -47,6 +48,9 @@ pub enum Command {
     /// Run a mission with rendered perception and write its frames and ground truth as a
     /// dataset folder.
     Record(record::RecordArgs),
+    /// The simulator as a process of its own: `sim serve` offers a mission's simulated boat
+    /// over ROS 2 (Zenoh).
+    Sim(sim::SimArgs),
 }
 
 /// Runs the parsed command.
@@ -59,5 +63,6 @@ pub fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Detect(args) => args.execute(),
         Command::Replay(args) => args.execute(),
         Command::Record(args) => args.execute(),
+        Command::Sim(args) => args.execute(),
     }
 }

@@ -1,11 +1,17 @@
-//! `quadboat run`: runs a mission in the simulator and writes its report.
+//! `quadboat run`: runs a mission in the simulator, or on a vehicle over ROS 2
+//! (`--plant ros2`), and writes its report.
 
 use anyhow::Context;
 use clap::Args;
 use quadboat::mission::report::{finish_report, settle_table, steps_table, Summary};
 use quadboat::mission::runner::Outcome;
 use quadboat::mission::runner::Progress;
-use quadboat::sim::scenario::{build, create_mcap_log, run_with_frames, SimMission};
+use quadboat::mission::runner::{run, RunStart};
+use quadboat::plant::faults::FaultyPlant;
+use quadboat::ros::plant::{LinkStats, RosPlant};
+use quadboat::ros::spec::{ClockSource, RosSpec};
+use quadboat::sim::plant::SimPlant;
+use quadboat::sim::scenario::{build, create_mcap_log, run_start, run_with_frames, SimMission};
 use quadboat::telemetry::{Both, McapSettings, RunRecorder};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -33,6 +39,27 @@ pub struct RunArgs {
     /// perception only).
     #[arg(long, default_value_t = quadboat::telemetry::mcap_log::DEFAULT_FRAMES_EVERY)]
     pub mcap_frames_every: usize,
+    /// What the engine drives: the built-in simulator, or a vehicle over ROS 2 (Zenoh) named
+    /// by the mission's `plant.ros2` section.
+    #[arg(long, value_enum, default_value_t = PlantKind::Sim)]
+    pub plant: PlantKind,
+    /// With --plant ros2: connect to this Zenoh endpoint instead of the mission's;
+    /// repeatable.
+    #[arg(long)]
+    pub connect: Vec<String>,
+    /// With --plant ros2: follow the ROS clock topic (`use_sim_time`) instead of the wall
+    /// clock.
+    #[arg(long)]
+    pub use_sim_time: bool,
+}
+
+/// The plants `quadboat run` can drive.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PlantKind {
+    /// The built-in simulator.
+    Sim,
+    /// A vehicle, a ROS simulator or `quadboat sim serve`, over ROS 2.
+    Ros2,
 }
 
 /// The directory of a mission file, for relative paths in it.
@@ -84,8 +111,31 @@ impl RunArgs {
             super::output::Existing::forced(self.force),
         )?;
         let dir = mission_dir(&self.mission);
-        let (plant, start) = build(&file, &dir, self.seed.unwrap_or(spec.seed))
-            .with_context(|| format!("starting {}", self.mission.display()))?;
+        let seed = self.seed.unwrap_or(spec.seed);
+        let plant = match self.plant {
+            PlantKind::Sim => Plant::Sim(Box::new(
+                build(&file, &dir, seed)
+                    .with_context(|| format!("starting {}", self.mission.display()))?,
+            )),
+            PlantKind::Ros2 => {
+                let start = run_start(&file, &dir, seed)
+                    .with_context(|| format!("starting {}", self.mission.display()))?;
+                let ros = super::sim::ros_spec(&file, false, &[], &self.connect)?;
+                let ros = RosSpec {
+                    clock: if self.use_sim_time {
+                        ClockSource::Ros
+                    } else {
+                        ros.clock
+                    },
+                    ..ros
+                };
+                let camera = quadboat::sim::camera::camera_model(&spec.camera);
+                let plant = RosPlant::connect(&ros, camera, start.vehicle.thruster.clone())
+                    .context("connecting to the ROS 2 plant")?;
+                Plant::Ros(Box::new((plant, start)))
+            }
+        };
+        let start = plant.start().clone();
         // Created only once the plant is built: input it cannot start with leaves nothing.
         let existed = out_dir.exists();
         let recorder = RunRecorder::create(&out_dir)
@@ -95,7 +145,19 @@ impl RunArgs {
         let mut sinks = Both(recorder, mcap);
         let terminal = std::io::stderr().is_terminal();
         let progress = progress_printer(terminal, self.quiet);
-        let output = match run_with_frames(spec, start, plant, &mut sinks, progress) {
+        let mut link = None;
+        let result = match plant {
+            Plant::Sim(sim) => {
+                let (plant, start) = *sim;
+                run_with_frames(spec, start, plant, &mut sinks, progress)
+            }
+            Plant::Ros(ros) => {
+                let (plant, start) = *ros;
+                link = Some(plant.stats());
+                run(spec, start, plant, &mut sinks, progress, |_, _| {})
+            }
+        };
+        let output = match result {
             Ok(output) => output,
             Err(e) => {
                 drop(sinks);
@@ -115,11 +177,58 @@ impl RunArgs {
         mcap.finish()
             .with_context(|| format!("writing the MCAP log into {}", out_dir.display()))?;
         print_summary(&summary, &out_dir)?;
+        if let Some(link) = link {
+            let stats = link.lock().map(|s| s.clone()).unwrap_or_default();
+            write_link_stats(&out_dir, &stats)?;
+        }
         Ok(match summary.outcome {
             Outcome::Success => ExitCode::SUCCESS,
             Outcome::Failure => ExitCode::from(1),
         })
     }
+}
+
+/// The plant a run drives, with where it starts.
+enum Plant {
+    /// The built-in simulator.
+    Sim(Box<(FaultyPlant<SimPlant>, RunStart)>),
+    /// A vehicle over ROS 2.
+    Ros(Box<(RosPlant, RunStart)>),
+}
+
+impl Plant {
+    fn start(&self) -> &RunStart {
+        match self {
+            Self::Sim(sim) => &sim.1,
+            Self::Ros(ros) => &ros.1,
+        }
+    }
+}
+
+/// Prints the ROS link's frame-to-command latency and writes it, with every sample, to
+/// `ros_link.json`.
+fn write_link_stats(out_dir: &Path, stats: &LinkStats) -> anyhow::Result<()> {
+    let ms = |q: f64| stats.latency_quantile_s(q).map(|s| s * 1e3);
+    let text = serde_json::json!({
+        "frames": stats.frame_to_command_s.len(),
+        "frame_to_command_median_ms": ms(0.5),
+        "frame_to_command_p99_ms": ms(0.99),
+        "frame_to_command_s": stats.frame_to_command_s,
+        "undecodable": stats.undecodable,
+    });
+    let path = out_dir.join("ros_link.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&text)?)
+        .with_context(|| format!("writing {}", path.display()))?;
+    let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1} ms"));
+    println!(
+        "ROS link: {} frames taken; frame publication to thruster command: median {}, p99 {}; \
+         {} messages undecodable",
+        stats.frame_to_command_s.len(),
+        f(ms(0.5)),
+        f(ms(0.99)),
+        stats.undecodable.len()
+    );
+    Ok(())
 }
 
 /// The progress callback of a run: a line rewritten in place on a terminal, a line every 30

@@ -608,6 +608,7 @@ impl<P: Plant> Run<'_, P> {
     fn send_events(&mut self) {
         for event in &self.engine.events[self.events_sent..] {
             self.sink.event(event);
+            self.plant.note_event(event);
         }
         self.events_sent = self.engine.events.len();
     }

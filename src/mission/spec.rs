@@ -87,6 +87,10 @@ pub struct MissionSpec {
     /// The steps' tuning numbers.
     #[serde(default)]
     pub tuning: TuningSpec,
+    /// How the engine reaches a vehicle other than the built-in simulator (`plant.ros2`:
+    /// [`crate::ros::spec`]); absent, the defaults.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant: Option<crate::ros::spec::PlantSection>,
     /// The simulator's `sim:` section (how far the simulated boat departs from the ideal
     /// one), kept as written: the simulator reads it ([`crate::sim::realism`]); the engine
     /// ignores it.
@@ -1056,6 +1060,9 @@ impl Validate for MissionSpec {
             v.validate().map_err(|e| e.within("vehicle"))?;
         }
         self.world_validate()?;
+        if let Some(p) = &self.plant {
+            p.ros2.validate().map_err(|e| e.within("plant.ros2"))?;
+        }
         check_position("start.position_m", &self.start.position_m)?;
         check_range(
             "localization.rate_hz",

@@ -394,6 +394,10 @@ impl<P: Plant> Plant for FaultyPlant<P> {
         self.inner.stream_camera(on);
     }
 
+    fn note_event(&mut self, event: &crate::telemetry::Event) {
+        self.inner.note_event(event);
+    }
+
     fn truth(&self) -> Option<Truth> {
         self.inner.truth()
     }

@@ -214,6 +214,14 @@ pub enum PlantError {
         /// The requested time.
         requested: SimTime,
     },
+    /// The plant stopped answering (a remote plant whose clock or link went silent).
+    #[error("the plant stalled at {time}: {what}")]
+    Stalled {
+        /// The plant's time.
+        time: SimTime,
+        /// What went silent.
+        what: String,
+    },
     /// The vehicle's state became non-finite (a diverging simulation).
     #[error("the vehicle state became non-finite at {time}: {what}")]
     NonFinite {
@@ -318,6 +326,10 @@ pub trait Plant {
 
     /// Starts or stops the camera stream (a plant whose camera always streams ignores it).
     fn stream_camera(&mut self, _on: bool) {}
+
+    /// Hears an event of the mission (a step started or ended, a failsafe, the end): a remote
+    /// plant publishes them as the mission's state; a simulator ignores them.
+    fn note_event(&mut self, _event: &crate::telemetry::Event) {}
 
     /// The simulator's ground truth now; `None` for a real vehicle. For scoring and reports
     /// only.
