@@ -157,13 +157,29 @@ fn spawn_engine(mission: &Path, endpoint: &str, out: &Path, extra: &[&str]) -> C
 
 #[test]
 fn the_indoor_pickup_succeeds_as_two_processes_over_loopback() {
+    pickup_over_loopback(&repo("missions/pickup-indoor.yaml"));
+}
+
+#[test]
+fn the_pickup_succeeds_over_compressed_images_odometry_and_newtons() {
+    let dir = tempfile::tempdir().unwrap();
+    let mission = dir.path().join("pickup-indoor.yaml");
+    let text = std::fs::read_to_string(repo("missions/pickup-indoor.yaml")).unwrap()
+        + "plant:\n  ros2:\n    thrust_units: newtons\n    topics:\n      \
+           image_type: sensor_msgs/msg/CompressedImage\n      pose_type: nav_msgs/msg/Odometry\n";
+    std::fs::write(&mission, text).unwrap();
+    pickup_over_loopback(&mission);
+}
+
+/// Runs `mission` (the indoor pickup, perhaps with other plant settings) as `sim serve` +
+/// `run --plant ros2` and checks that it succeeds on both sides, over loopback TCP alone.
+fn pickup_over_loopback(mission: &Path) {
     let port = free_port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let out = tempfile::tempdir().unwrap();
-    let mission = repo("missions/pickup-indoor.yaml");
-    let mut server = spawn_server(&mission, &endpoint, &[], false);
+    let mut server = spawn_server(mission, &endpoint, &[], false);
     let mut engine = spawn_engine(
-        &mission,
+        mission,
         &endpoint,
         &out.path().join("run"),
         &["--use-sim-time"],
@@ -502,6 +518,7 @@ fn every_message_type_crosses_a_zenoh_link_with_its_attachment() {
     }
     std::thread::sleep(Duration::from_millis(300));
     first.drain();
+    let mut received = BTreeMap::new();
     for (i, (p, (ty, payload))) in pubs.iter_mut().zip(&payloads).enumerate() {
         let sent = p.put(payload.clone()).unwrap();
         let got = subs[ty.name]
@@ -515,9 +532,31 @@ fn every_message_type_crosses_a_zenoh_link_with_its_attachment() {
         let expected_seq = if i == 0 { sent_first + 1 } else { 1 };
         assert_eq!(a.sequence_number, expected_seq, "{}", ty.name);
         assert_eq!(a.source_gid, p.gid());
+        received.insert(ty.name, got.payload);
     }
     // And what arrived decodes to what was sent.
-    let back = |ty: MsgType| payloads.iter().find(|(t, _)| *t == ty).unwrap().1.clone();
+    let back = |ty: MsgType| received[ty.name].clone();
+    assert!(msgs::decode_bool(&back(msgs::BOOL)).unwrap());
+    assert_eq!(
+        msgs::decode_string(&back(msgs::STRING)).unwrap(),
+        "hello, ROS"
+    );
+    assert_eq!(
+        msgs::decode_f64_multi_array(&back(msgs::FLOAT64_MULTI_ARRAY)).unwrap(),
+        [6.5, 7.0, 8.0, 8.5]
+    );
+    let (_, raw) = msgs::decode_image(&back(msgs::IMAGE)).unwrap();
+    assert_eq!(raw.to_gray().unwrap(), image);
+    let (_, format, data) = msgs::decode_compressed(&back(msgs::COMPRESSED_IMAGE)).unwrap();
+    assert_eq!(
+        (format.as_str(), data.as_slice()),
+        ("png", [1u8, 2, 3].as_slice())
+    );
+    let info = msgs::decode_camera_info(&back(msgs::CAMERA_INFO)).unwrap();
+    assert_eq!(
+        quadboat::dataset::mcap::camera_of_info(&info).unwrap(),
+        camera
+    );
     assert_eq!(
         msgs::decode_joint_state(&back(msgs::JOINT_STATE)).unwrap(),
         js
@@ -661,4 +700,109 @@ fn a_simulators_stamps_are_refused_on_the_wall_clock() {
     assert!(!engine.status.success());
     assert!(err.contains("from the wall clock"), "{err}");
     assert!(err.contains("--use-sim-time"), "{err}");
+}
+
+/// Runs `program args` under strace, recording every socket, bind, connect and sendto of it
+/// and its threads into `log`.
+fn traced(log: &Path, program: &str, args: &[&str]) -> Command {
+    assert!(
+        Path::new("/usr/bin/strace").exists(),
+        "/usr/bin/strace is missing: run scripts/setup (it installs the strace package)"
+    );
+    let mut c = Command::new("/usr/bin/strace");
+    c.args([
+        "-f",
+        "--seccomp-bpf",
+        "-qq",
+        "-e",
+        "trace=socket,bind,connect,sendto,sendmsg",
+        "-o",
+    ])
+    .arg(log)
+    .arg(program)
+    .args(args);
+    c
+}
+
+/// Every network call in a strace log that is not TCP over IPv4 loopback (Unix and netlink
+/// sockets, which never leave the host, are allowed), and how many loopback addresses it used.
+fn beyond_loopback(log: &Path) -> (Vec<String>, usize) {
+    let text = std::fs::read_to_string(log).unwrap();
+    let mut bad = Vec::new();
+    let mut loopback = 0;
+    for line in text.lines() {
+        let call = line.split_once(' ').map_or(line, |(_, c)| c.trim_start());
+        if call.starts_with("socket(") {
+            let local = call.starts_with("socket(AF_UNIX") || call.starts_with("socket(AF_NETLINK");
+            let tcp4 = call.starts_with("socket(AF_INET, SOCK_STREAM");
+            if !(local || tcp4) {
+                bad.push(call.to_string());
+            }
+        } else if call.contains("sa_family=AF_INET6") {
+            bad.push(call.to_string());
+        } else if let Some(rest) = call.split("sin_addr=inet_addr(\"").nth(1) {
+            if rest.starts_with("127.0.0.1\"") {
+                loopback += 1;
+            } else {
+                bad.push(call.to_string());
+            }
+        }
+    }
+    (bad, loopback)
+}
+
+#[test]
+fn no_process_of_a_served_run_opens_udp_or_an_address_beyond_loopback() {
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let dir = tempfile::tempdir().unwrap();
+    let mission = repo("tests/data/ros/approach-free-run.yaml");
+    let mission = mission.to_str().unwrap();
+    let (server_log, engine_log) = (
+        dir.path().join("server.strace"),
+        dir.path().join("engine.strace"),
+    );
+    let server = traced(
+        &server_log,
+        quadboat_bin(),
+        &["sim", "serve", mission, "--router", "--listen", &endpoint],
+    )
+    .stdout(Stdio::piped())
+    .stderr(Stdio::piped())
+    .spawn()
+    .unwrap();
+    let out = dir.path().join("run");
+    let engine = traced(
+        &engine_log,
+        quadboat_bin(),
+        &[
+            "run",
+            mission,
+            "--plant",
+            "ros2",
+            "--use-sim-time",
+            "--quiet",
+            "--connect",
+            &endpoint,
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    )
+    .output()
+    .unwrap();
+    let served = server.wait_with_output().unwrap();
+    assert!(
+        engine.status.success(),
+        "{}{}\n{}",
+        String::from_utf8_lossy(&engine.stdout),
+        String::from_utf8_lossy(&engine.stderr),
+        String::from_utf8_lossy(&served.stderr)
+    );
+    for (who, log) in [("the engine", &engine_log), ("sim serve", &server_log)] {
+        let (bad, loopback) = beyond_loopback(log);
+        assert!(bad.is_empty(), "{who}: {bad:#?}");
+        assert!(
+            loopback > 0,
+            "{who}: the trace saw no loopback address at all"
+        );
+    }
 }

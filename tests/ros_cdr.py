@@ -4,7 +4,7 @@ serialises and deserialises them. Every message value is printed as JSON in its 
 structure (nested objects, arrays as lists, `uint8[]` as lists of integers).
 
 Usage:
-  ros_cdr.py hashes        prints {type name: "RIHS01_<hex>"} for the ten types
+  ros_cdr.py hashes        prints {distribution: {type name: "RIHS01_<hex>"}} for the ten types
   ros_cdr.py fixtures DIR  writes DIR/<pkg>__msg__<Type>.cdr for each type, serialised by
                            rosbags from the values below, and DIR/values.json of those values
   ros_cdr.py decode DIR    prints {type name: value} for each DIR/<pkg>__msg__<Type>.cdr
@@ -163,7 +163,9 @@ def fixtures():
 
 def main(argv):
     if argv[:1] == ["hashes"]:
-        print(json.dumps({name: STORE.hash_rihs01(name) for name in TYPES}))
+        # By distribution: Jazzy, Kilted and Lyrical, the releases rmw_zenoh's format covers.
+        stores = {s: get_typestore(getattr(Stores, s)) for s in ("ROS2_JAZZY", "ROS2_KILTED", "ROS2_LYRICAL")}
+        print(json.dumps({s: {name: ts.hash_rihs01(name) for name in TYPES} for s, ts in stores.items()}))
     elif argv[:1] == ["fixtures"] and len(argv) == 2:
         folder = Path(argv[1])
         folder.mkdir(parents=True, exist_ok=True)

@@ -447,10 +447,13 @@ fn first_difference(a: &[u8], b: &[u8]) -> String {
 
 #[test]
 fn ros_msgs_rihs01_hashes_match_rosbags() {
-    let hashes = python(&["hashes"]);
-    assert_eq!(hashes.as_object().unwrap().len(), ALL.len());
-    for t in ALL {
-        assert_eq!(hashes[t.name], t.rihs01(), "{}", t.name);
+    let by_distribution = python(&["hashes"]);
+    assert_eq!(by_distribution.as_object().unwrap().len(), 3);
+    for (distribution, hashes) in by_distribution.as_object().unwrap() {
+        assert_eq!(hashes.as_object().unwrap().len(), ALL.len());
+        for t in ALL {
+            assert_eq!(hashes[t.name], t.rihs01(), "{distribution} {}", t.name);
+        }
     }
 }
 

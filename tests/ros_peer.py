@@ -57,7 +57,7 @@ class Pub:
         self.name = name
         self.token_key = (
             f"@ros2_lv/{DOMAIN}/{zid}/0/{eid}/MP/%/%{NS}/boat/{topic.replace('/', '%')}/"
-            f"{dds(name)}/{TS.hash_rihs01(name)}/2:2:,5:,:,:,,"
+            f"{dds(name)}/{TS.hash_rihs01(name)}/2::,5:,:,:,,"
         )
         self.token = session.liveliness().declare_token(self.token_key)
         self.gid = xxhash.xxh3_128_intdigest(self.token_key.encode()).to_bytes(16, "little")

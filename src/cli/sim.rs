@@ -34,8 +34,8 @@ pub struct ServeArgs {
     /// Seed, instead of the mission's.
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Act as the Zenoh router (others connect to the listen endpoints) instead of the
-    /// mission's mode.
+    /// Act as the Zenoh router (others connect to the listen endpoints, tcp/127.0.0.1:7447
+    /// unless --listen says otherwise) instead of the mission's mode.
     #[arg(long)]
     pub router: bool,
     /// Listen on this endpoint (tcp/<address>:<port>) instead of the mission's; repeatable.
@@ -75,6 +75,9 @@ pub fn ros_spec(
     }
     if !listen.is_empty() {
         spec.zenoh.listen = listen.to_vec();
+    } else if router {
+        // A router is found where ROS nodes look for one, not on a port of its choosing.
+        spec.zenoh.listen = vec![quadboat::ros::spec::DEFAULT_ROUTER.to_string()];
     }
     if !connect.is_empty() {
         spec.zenoh.connect = connect.to_vec();

@@ -163,6 +163,9 @@ impl RosNode {
             &qos,
         );
         let key = wire::topic_key(self.name.domain_id, topic, &ty);
+        // A best-effort sample (sensor data: images) is dropped when the link is congested,
+        // as rmw_zenoh drops any keep-last sample; a reliable one (commands, the clock) waits
+        // for room, since a lockstep simulator needs every one.
         let congestion = match qos.reliability {
             Reliability::Reliable => CongestionControl::Block,
             Reliability::BestEffort => CongestionControl::Drop,

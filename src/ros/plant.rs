@@ -71,6 +71,13 @@ pub enum ConnectError {
     },
 }
 
+/// How long the engine waits for the clock to move before it sends its last commands again.
+pub const RESEND_AFTER: Duration = Duration::from_millis(250);
+
+/// How far ahead of the plant's clock a message may be stamped, s (clocks of two hosts
+/// differ a little).
+pub const FUTURE_SLACK_S: f64 = 0.5;
+
 /// How far a live plant's stamps may be from the wall clock, s.
 pub const WALL_CLOCK_SLACK_S: f64 = 600.0;
 
@@ -146,6 +153,8 @@ pub struct RosPlant {
     streaming: bool,
     pending: Pending,
     frame_published_ns: Option<i64>,
+    /// The last tick's thruster and joint rate payloads, sent again while the clock waits.
+    last_commands: Option<(Vec<u8>, Vec<u8>)>,
     stats: Arc<Mutex<LinkStats>>,
 }
 
@@ -276,6 +285,7 @@ impl RosPlant {
             streaming: false,
             pending: Pending::default(),
             frame_published_ns: None,
+            last_commands: None,
             stats: Arc::new(Mutex::new(LinkStats::default())),
         };
         plant.wait_for_startup()?;
@@ -394,11 +404,21 @@ impl RosPlant {
         }
     }
 
-    /// Whether a stamp is newer than the last taken of stream `i`; records it when it is.
-    fn fresh(&mut self, i: usize, stamp_ns: u64) -> bool {
+    /// Whether a stamp is newer than the last taken of stream `i` and not ahead of the
+    /// plant's clock by more than [`FUTURE_SLACK_S`]; records it when it is. A stamp from the
+    /// future is counted and dropped: taken, it would hide every later message as a repeat
+    /// and keep the stream's failsafe from ever tripping.
+    fn fresh(&mut self, i: usize, topic: &str, stamp_ns: u64) -> bool {
+        let ahead_s = (stamp_ns as f64 - self.stamp(self.now) as f64) * 1e-9;
+        if ahead_s > FUTURE_SLACK_S {
+            self.undecodable(topic, format!("stamped {ahead_s:.3} s ahead of the clock"));
+            return false;
+        }
         let fresh = self.pending.last_ns[i].is_none_or(|last| stamp_ns > last);
         if fresh {
             self.pending.last_ns[i] = Some(stamp_ns);
+        } else if self.pending.last_ns[i] != Some(stamp_ns) {
+            self.undecodable(topic, "older than the last message taken");
         }
         fresh
     }
@@ -408,10 +428,14 @@ impl RosPlant {
         for r in self.inputs.pose.drain() {
             self.take_pose(&r);
         }
+        let joints_topic = self.inputs.joints.topic().to_string();
         for r in self.inputs.joints.drain() {
             match msgs::decode_joint_state(&r.payload) {
+                Ok(js) if js.position.iter().any(|v| !v.is_finite()) => {
+                    self.undecodable(self.inputs.joints.topic(), "a joint position is not finite");
+                }
                 Ok(js) => match legs_from(&js.name, &js.position, &self.spec.joint_names) {
-                    Some(legs) if self.fresh(1, js.stamp_ns) => {
+                    Some(legs) if self.fresh(1, &joints_topic, js.stamp_ns) => {
                         let t = self.at(js.stamp_ns);
                         self.pending.joints = Some(Stamped::new(t, Posture { legs }));
                     }
@@ -456,7 +480,16 @@ impl RosPlant {
                 let Some(stamp) = header.stamp_ns else {
                     return self.undecodable(self.inputs.pose.topic(), "negative stamp");
                 };
-                if self.fresh(0, stamp) {
+                let q = pose.orientation_xyzw;
+                let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+                if !pose.position.iter().chain(&q).all(|v| v.is_finite()) || norm < 0.5 {
+                    return self.undecodable(
+                        self.inputs.pose.topic(),
+                        "a position or orientation that is not finite, or not a rotation",
+                    );
+                }
+                let topic = self.inputs.pose.topic().to_string();
+                if self.fresh(0, &topic, stamp) {
                     let [x, y, _] = pose.position;
                     let p = Pose2::new(x, y, quaternion_yaw(pose.orientation_xyzw));
                     self.pending.pose = Some(Stamped::new(self.at(stamp), p));
@@ -486,8 +519,24 @@ impl RosPlant {
                     })
             };
         match decoded {
+            Ok((Some(_), image))
+                if (image.width(), image.height()) != (self.camera.width, self.camera.height) =>
+            {
+                self.undecodable(
+                    self.inputs.image.topic(),
+                    format!(
+                        "a {}x{} frame for a {}x{} camera (send its CameraInfo, or set the \
+                         mission's camera)",
+                        image.width(),
+                        image.height(),
+                        self.camera.width,
+                        self.camera.height
+                    ),
+                );
+            }
             Ok((Some(stamp), image)) => {
-                if self.fresh(2, stamp) {
+                let topic = self.inputs.image.topic().to_string();
+                if self.fresh(2, &topic, stamp) {
                     let frame = StoredFrame {
                         time: self.at(stamp),
                         camera: self.camera.clone(),
@@ -537,14 +586,15 @@ impl Plant for RosPlant {
     fn actuate(&mut self, commands: &Commands) {
         let stamp_ns = self.stamp(self.now);
         let thrust = thruster_values(&commands.thrusters, self.spec.thrust_units, &self.thruster);
-        let r = self
-            .outputs
-            .thrusters
-            .put(msgs::encode_f64_multi_array("thrusters", &thrust));
+        let thrust_payload = msgs::encode_f64_multi_array("thrusters", &thrust);
+        let r = self.outputs.thrusters.put(thrust_payload.clone());
         if let (Ok(_), Some(published)) = (&r, self.frame_published_ns.take()) {
             if let Ok(mut s) = self.stats.lock() {
-                s.frame_to_command_s
-                    .push((wall_ns() - published) as f64 * 1e-9);
+                let latency_s = wall_ns().saturating_sub(published) as f64 * 1e-9;
+                // A sender's clock far off gives no latency worth keeping.
+                if (0.0..=60.0).contains(&latency_s) {
+                    s.frame_to_command_s.push(latency_s);
+                }
             }
         }
         self.publish("thrusters", r);
@@ -560,11 +610,10 @@ impl Plant for RosPlant {
             velocity: joint_values(&commands.joint_rates),
             effort: Vec::new(),
         };
-        let r = self
-            .outputs
-            .joint_rates
-            .put(msgs::encode_joint_state(&rates));
+        let rates_payload = msgs::encode_joint_state(&rates);
+        let r = self.outputs.joint_rates.put(rates_payload.clone());
         self.publish("joint rates", r);
+        self.last_commands = Some((thrust_payload, rates_payload));
     }
 
     fn advance_to(&mut self, t: SimTime) -> Result<(), PlantError> {
@@ -590,10 +639,21 @@ impl Plant for RosPlant {
                     .expect("a ROS clock has its subscriber");
                 let timeout = Duration::from_secs_f64(self.spec.clock_timeout_s);
                 let mut heard = Instant::now();
+                let mut resent = Instant::now();
                 while *latest_ns < target_ns {
+                    // A command lost on the way would hold a lockstep simulator for good.
+                    if resent.elapsed() >= RESEND_AFTER {
+                        if let Some((thrust, rates)) = &self.last_commands {
+                            let _ = self.outputs.thrusters.put(thrust.clone());
+                            let _ = self.outputs.joint_rates.put(rates.clone());
+                        }
+                        resent = Instant::now();
+                    }
                     let got = clock.recv_timeout(Duration::from_millis(50));
-                    if let Some(ns) = got.and_then(|r| msgs::decode_clock(&r.payload).ok()) {
-                        *latest_ns = (*latest_ns).max(ns);
+                    let ns = got.and_then(|r| msgs::decode_clock(&r.payload).ok());
+                    // Only a clock that moves on counts: a repeated reading is no progress.
+                    if let Some(ns) = ns.filter(|ns| *ns > *latest_ns) {
+                        *latest_ns = ns;
                         heard = Instant::now();
                     } else if heard.elapsed() > timeout {
                         return Err(PlantError::Stalled {

@@ -137,7 +137,7 @@ impl Sensorium {
             pose: publ(&t.pose, spec.pose_type(), Qos::SENSOR_DATA)?,
             joints: publ(&t.joint_states, msgs::JOINT_STATE, Qos::SENSOR_DATA)?,
             payload: publ(&t.payload_held, msgs::BOOL, Qos::TOPIC)?,
-            clock: publ(&t.clock, msgs::CLOCK, Qos::SENSOR_DATA)?,
+            clock: publ(&t.clock, msgs::CLOCK, Qos::TOPIC)?,
             latest: Vec::new(),
         })
     }
@@ -277,7 +277,8 @@ impl Commander {
             .rev()
             .find_map(|r| msgs::decode_f64_multi_array(&r.payload).ok())
         {
-            if let Ok(v) = <[f64; 4]>::try_from(values.as_slice()) {
+            let four = <[f64; 4]>::try_from(values.as_slice()).ok();
+            if let Some(v) = four.filter(|v| v.iter().all(|x| x.is_finite())) {
                 self.commands.thrusters = match spec.thrust_units {
                     ThrustUnits::DutyPct => ThrusterCommand::DutyPct(v),
                     ThrustUnits::Newtons => ThrusterCommand::ThrustN(v),
@@ -317,7 +318,10 @@ impl Commander {
     /// Holds the joint rates of a received command and notes its stamp.
     fn take_joint_rates(&mut self, r: &Received, spec: &RosSpec) {
         if let Ok(js) = msgs::decode_joint_state(&r.payload) {
-            if let Some(legs) = legs_from(&js.name, &js.velocity, &spec.joint_names) {
+            let finite = js.velocity.iter().all(|v| v.is_finite());
+            if let Some(legs) =
+                legs_from(&js.name, &js.velocity, &spec.joint_names).filter(|_| finite)
+            {
                 self.commands.joint_rates = legs;
                 self.last_stamp_ns = Some(js.stamp_ns);
                 self.last_heard = Some(Instant::now());

@@ -95,11 +95,27 @@ fn check_endpoint(field: &str, endpoint: &str, all_interfaces: bool) -> Result<(
         return Err(RangeError::new(field, endpoint, expected));
     }
     let host = host.trim_start_matches('[').trim_end_matches(']');
-    let every = match host.parse::<std::net::IpAddr>() {
-        Ok(ip) => ip.is_unspecified(),
-        Err(_) if host == "localhost" || !host.is_empty() => false,
-        Err(_) => return Err(RangeError::new(field, endpoint, expected)),
+    if host.is_empty() {
+        return Err(RangeError::new(field, endpoint, expected));
+    }
+    // A name is resolved as Zenoh will resolve it (`0` is 0.0.0.0); an IPv4 address mapped
+    // into IPv6 counts as the IPv4 one.
+    let addresses: Vec<std::net::IpAddr> = match host.parse::<std::net::IpAddr>() {
+        Ok(ip) => vec![ip],
+        Err(_) => std::net::ToSocketAddrs::to_socket_addrs(&(host, 0))
+            .map_err(|e| {
+                RangeError::new(
+                    field,
+                    endpoint,
+                    format!("{expected} (`{host}` does not resolve: {e})"),
+                )
+            })?
+            .map(|a| a.ip())
+            .collect(),
     };
+    let every = addresses
+        .iter()
+        .any(|ip| ip.to_canonical().is_unspecified());
     if every && !all_interfaces {
         return Err(RangeError::new(
             field,
@@ -417,8 +433,13 @@ mod tests {
         let e = z.validate().unwrap_err();
         assert_eq!(e.field, "listen[0]");
         assert!(e.expected.contains("allow_all_interfaces"), "{e}");
-        z.listen = vec!["tcp/[::]:0".into()];
-        assert!(z.validate().is_err());
+        for every in ["tcp/[::]:0", "tcp/0:7447", "tcp/[::ffff:0.0.0.0]:7447"] {
+            z.listen = vec![every.into()];
+            assert!(z.validate().is_err(), "{every}");
+        }
+        z.listen = vec!["tcp/localhost:7447".into()];
+        z.validate().unwrap();
+        z.listen = vec!["tcp/[::ffff:0.0.0.0]:7447".into()];
         z.allow_all_interfaces = true;
         z.validate().unwrap();
         let udp = ZenohSpec {

@@ -69,9 +69,10 @@ pub enum Reliability {
 /// A ROS 2 QoS durability policy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Durability {
-    /// Late joiners get the last samples (rmw_zenoh's default).
+    /// Late joiners get the last samples.
     TransientLocal,
-    /// Only samples published after a subscriber joined reach it.
+    /// Only samples published after a subscriber joined reach it (rmw_zenoh's default since
+    /// 0.5.0, so in every release with the 33-byte attachment).
     Volatile,
 }
 
@@ -91,10 +92,10 @@ pub struct Qos {
 pub const DEFAULT_DEPTH: u32 = 42;
 
 impl Qos {
-    /// rmw_zenoh's defaults: reliable, transient local, keep last 42.
+    /// rmw_zenoh's defaults: reliable, volatile, keep last 42.
     pub const RMW_DEFAULT: Qos = Qos {
         reliability: Reliability::Reliable,
-        durability: Durability::TransientLocal,
+        durability: Durability::Volatile,
         depth: DEFAULT_DEPTH,
     };
 
@@ -349,7 +350,7 @@ mod tests {
             node_token(&node),
             "@ros2_lv/0/8b4fe4b9a8f4a43ed8f1f7b2c1d2e3f4/0/0/NN/%/%/talker"
         );
-        // ROS's default topic profile differs from rmw_zenoh's in durability and depth.
+        // ROS's default topic profile differs from rmw_zenoh's in its depth alone.
         assert_eq!(
             endpoint_token(
                 &node,
@@ -361,7 +362,7 @@ mod tests {
             ),
             "@ros2_lv/0/8b4fe4b9a8f4a43ed8f1f7b2c1d2e3f4/0/10/MP/%/%/talker/%chatter/\
              std_msgs::msg::dds_::String_/\
-             RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18/:2:,10:,:,:,,"
+             RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18/::,10:,:,:,,"
         );
         let boat = NodeName {
             namespace: "/quadboat".into(),
@@ -380,7 +381,7 @@ mod tests {
             sub.starts_with("@ros2_lv/0/8b4fe4b9a8f4a43ed8f1f7b2c1d2e3f4/0/3/MS/%/%quadboat/engine/%quadboat%camera%image_raw/sensor_msgs::msg::dds_::Image_/RIHS01_d31d41a9"),
             "{sub}"
         );
-        assert!(sub.ends_with("/2:2:,5:,:,:,,"), "{sub}");
+        assert!(sub.ends_with("/2::,5:,:,:,,"), "{sub}");
     }
 
     #[test]
@@ -396,6 +397,11 @@ mod tests {
             ..Qos::RMW_DEFAULT
         };
         assert_eq!(best_effort.encode(), "2::,:,:,:,,");
+        let latched = Qos {
+            durability: Durability::TransientLocal,
+            ..Qos::RMW_DEFAULT
+        };
+        assert_eq!(latched.encode(), ":1:,:,:,:,,");
     }
 
     #[test]
