@@ -7,11 +7,14 @@ use quadboat::mission::report::{finish_report, settle_table, steps_table, Summar
 use quadboat::mission::runner::Outcome;
 use quadboat::mission::runner::Progress;
 use quadboat::mission::runner::{run, RunStart};
+use quadboat::mission::spec::MissionSpec;
 use quadboat::plant::faults::FaultyPlant;
 use quadboat::ros::plant::{LinkStats, RosPlant};
 use quadboat::ros::spec::{ClockSource, RosSpec};
 use quadboat::sim::plant::SimPlant;
-use quadboat::sim::scenario::{build, create_mcap_log, run_start, run_with_frames, SimMission};
+use quadboat::sim::scenario::{
+    build, create_mcap_log, engine_run_start, run_with_frames, Scenario, SimMission,
+};
 use quadboat::telemetry::{Both, McapSettings, RunRecorder};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -100,7 +103,15 @@ impl RunArgs {
         let settings =
             McapSettings::new(self.mcap_frames_every, McapSettings::default().jpeg_quality)
                 .context("--mcap-frames-every")?;
-        let file = SimMission::load(&self.mission).context("loading the mission")?;
+        // A ROS plant needs only the engine's part of the file (no simulated world).
+        let file = match self.plant {
+            PlantKind::Sim => SimMission::load(&self.mission),
+            PlantKind::Ros2 => MissionSpec::load(&self.mission).map(|mission| SimMission {
+                mission,
+                scenario: Scenario::default(),
+            }),
+        }
+        .context("loading the mission")?;
         let spec = &file.mission;
         let out_dir = self.out.clone().unwrap_or_else(|| {
             PathBuf::from("runs").join(format!("{}-{}", spec.name, timestamp()))
@@ -118,7 +129,7 @@ impl RunArgs {
                     .with_context(|| format!("starting {}", self.mission.display()))?,
             )),
             PlantKind::Ros2 => {
-                let start = run_start(&file, &dir, seed)
+                let start = engine_run_start(spec, &dir, seed)
                     .with_context(|| format!("starting {}", self.mission.display()))?;
                 let ros = super::sim::ros_spec(&file, false, &[], &self.connect)?;
                 let ros = RosSpec {

@@ -292,13 +292,55 @@ pub fn build(
 /// # Errors
 /// [`RunError`] for a bad vehicle file.
 pub fn run_start(file: &SimMission, mission_dir: &Path, seed: u64) -> Result<RunStart, RunError> {
-    let spec = &file.mission;
+    start_in(
+        &file.mission,
+        scene_of(&file.scenario.world),
+        mission_dir,
+        seed,
+    )
+}
+
+/// The radius a target of unknown size is drawn with in the top view of a run on a plant
+/// other than the simulator, m.
+pub const TARGET_MARKER_RADIUS_M: f64 = 0.1;
+
+/// Where a run of `spec` starts on a plant other than the simulator, which knows of the
+/// world only what the mission says: the shore and the targets' reported positions (drawn
+/// [`TARGET_MARKER_RADIUS_M`] wide).
+///
+/// # Errors
+/// [`RunError`] for a bad vehicle file.
+pub fn engine_run_start(
+    spec: &MissionSpec,
+    mission_dir: &Path,
+    seed: u64,
+) -> Result<RunStart, RunError> {
+    let mut scene = Scene::default();
+    if let Some(z) = &spec.world.shore {
+        let corners = Obb::of_zone(z).corners().map(|c| [c.x, c.y]).to_vec();
+        scene.polygons.push(("shore".into(), corners));
+    }
+    for t in &spec.world.targets {
+        scene
+            .discs
+            .push((t.name.clone(), t.position_m, TARGET_MARKER_RADIUS_M));
+    }
+    start_in(spec, scene, mission_dir, seed)
+}
+
+/// The start of `spec` in `scene`, with the vehicle's footprint at its start posture.
+fn start_in(
+    spec: &MissionSpec,
+    scene: Scene,
+    mission_dir: &Path,
+    seed: u64,
+) -> Result<RunStart, RunError> {
     let vehicle = spec.resolve_vehicle(mission_dir)?;
     let posture = spec.start.posture.posture(&vehicle);
     let pose = start_pose(spec);
     let scene = Scene {
         footprint: footprint_outline(&crate::sim::plant::footprint(&vehicle, &posture)),
-        ..scene_of(&file.scenario.world)
+        ..scene
     };
     Ok(RunStart {
         vehicle,
