@@ -10,7 +10,7 @@ use quadboat::mission::runner::{run, RunStart};
 use quadboat::mission::spec::MissionSpec;
 use quadboat::plant::faults::FaultyPlant;
 use quadboat::ros::plant::{LinkStats, RosPlant};
-use quadboat::ros::spec::{ClockSource, RosSpec};
+use quadboat::ros::spec::ClockSource;
 use quadboat::sim::plant::SimPlant;
 use quadboat::sim::scenario::{
     build, create_mcap_log, engine_run_start, run_with_frames, Scenario, SimMission,
@@ -98,6 +98,28 @@ pub fn timestamp() -> String {
 }
 
 impl RunArgs {
+    /// The plant `--plant` names for `file`, connected and ready, with where the run starts.
+    ///
+    /// # Errors
+    /// A bad vehicle file or simulation parameter, or a ROS plant that cannot be reached.
+    fn plant_for(&self, file: &SimMission, dir: &Path, seed: u64) -> anyhow::Result<Plant> {
+        let starting = || format!("starting {}", self.mission.display());
+        if self.plant == PlantKind::Sim {
+            let sim = build(file, dir, seed).with_context(starting)?;
+            return Ok(Plant::Sim(Box::new(sim)));
+        }
+        let spec = &file.mission;
+        let start = engine_run_start(spec, dir, seed).with_context(starting)?;
+        let mut ros = super::sim::ros_spec(file, false, &[], &self.connect)?;
+        if self.use_sim_time {
+            ros.clock = ClockSource::Ros;
+        }
+        let camera = quadboat::sim::camera::camera_model(&spec.camera);
+        let plant = RosPlant::connect(&ros, camera, start.vehicle.thruster.clone())
+            .context("connecting to the ROS 2 plant")?;
+        Ok(Plant::Ros(Box::new((plant, start))))
+    }
+
     /// Runs the mission and prints its summary.
     pub fn execute(self) -> anyhow::Result<ExitCode> {
         let settings =
@@ -123,29 +145,7 @@ impl RunArgs {
         )?;
         let dir = mission_dir(&self.mission);
         let seed = self.seed.unwrap_or(spec.seed);
-        let plant = match self.plant {
-            PlantKind::Sim => Plant::Sim(Box::new(
-                build(&file, &dir, seed)
-                    .with_context(|| format!("starting {}", self.mission.display()))?,
-            )),
-            PlantKind::Ros2 => {
-                let start = engine_run_start(spec, &dir, seed)
-                    .with_context(|| format!("starting {}", self.mission.display()))?;
-                let ros = super::sim::ros_spec(&file, false, &[], &self.connect)?;
-                let ros = RosSpec {
-                    clock: if self.use_sim_time {
-                        ClockSource::Ros
-                    } else {
-                        ros.clock
-                    },
-                    ..ros
-                };
-                let camera = quadboat::sim::camera::camera_model(&spec.camera);
-                let plant = RosPlant::connect(&ros, camera, start.vehicle.thruster.clone())
-                    .context("connecting to the ROS 2 plant")?;
-                Plant::Ros(Box::new((plant, start)))
-            }
-        };
+        let plant = self.plant_for(&file, &dir, seed)?;
         let start = plant.start().clone();
         // Created only once the plant is built: input it cannot start with leaves nothing.
         let existed = out_dir.exists();

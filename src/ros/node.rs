@@ -12,7 +12,7 @@ use crate::ros::msgs::MsgType;
 use crate::ros::spec::{ZenohMode, ZenohSpec};
 use crate::ros::wire::{self, Attachment, EntityKind, NodeName, Qos, Reliability};
 use std::sync::atomic::{AtomicU32, Ordering};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use zenoh::handlers::{RingChannel, RingChannelHandler};
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
@@ -140,11 +140,6 @@ impl RosNode {
         &self.name
     }
 
-    /// The Zenoh session (for liveliness queries and the like).
-    pub fn session(&self) -> &zenoh::Session {
-        &self.session
-    }
-
     fn entity_id(&self) -> u32 {
         self.next_entity.fetch_add(1, Ordering::Relaxed)
     }
@@ -258,7 +253,10 @@ impl RosPublisher {
     ///
     /// # Errors
     /// [`LinkError::Entity`] when Zenoh cannot send it.
-    pub fn put(&mut self, payload: Vec<u8>) -> Result<Attachment, LinkError> {
+    pub fn put(
+        &mut self,
+        payload: impl Into<zenoh::bytes::ZBytes>,
+    ) -> Result<Attachment, LinkError> {
         self.sequence += 1;
         let attachment = Attachment {
             sequence_number: self.sequence,
@@ -291,8 +289,6 @@ pub struct Received {
     pub payload: Vec<u8>,
     /// Its attachment, when it carried rmw_zenoh's.
     pub attachment: Option<Attachment>,
-    /// When it was taken from the subscriber.
-    pub taken_at: Instant,
 }
 
 /// A subscriber (module docs).
@@ -309,7 +305,6 @@ impl RosSubscriber {
             attachment: sample
                 .attachment()
                 .and_then(|a| Attachment::decode(&a.to_bytes()).ok()),
-            taken_at: Instant::now(),
         }
     }
 

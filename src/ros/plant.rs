@@ -130,8 +130,27 @@ struct Pending {
     payload: Option<Stamped<bool>>,
     /// The frame and its publication time (ns since the epoch), if it had an attachment.
     frame: Option<(StoredFrame, Option<i64>)>,
-    /// The stamps already taken, per stream (pose, joints, camera): repeats are dropped.
+    /// The stamps already taken, per [`Timed`] stream: repeats are dropped.
     last_ns: [Option<u64>; 3],
+}
+
+/// The streams whose messages carry a stamp.
+#[derive(Debug, Clone, Copy)]
+enum Timed {
+    Pose,
+    Joints,
+    Camera,
+}
+
+impl Timed {
+    /// The stream's topic.
+    fn topic(self, inputs: &Inputs) -> &str {
+        match self {
+            Self::Pose => inputs.pose.topic(),
+            Self::Joints => inputs.joints.topic(),
+            Self::Camera => inputs.image.topic(),
+        }
+    }
 }
 
 /// Where the plant's time comes from.
@@ -143,7 +162,8 @@ enum Clock {
 /// A vehicle over ROS 2 (module docs).
 pub struct RosPlant {
     spec: RosSpec,
-    node: RosNode,
+    /// The session and the node's token, open as long as the plant is.
+    _node: RosNode,
     inputs: Inputs,
     outputs: Outputs,
     thruster: ThrusterParams,
@@ -273,7 +293,7 @@ impl RosPlant {
         };
         let mut plant = Self {
             spec: spec.clone(),
-            node,
+            _node: node,
             inputs,
             outputs,
             thruster,
@@ -296,11 +316,6 @@ impl RosPlant {
     /// A handle on the link's statistics, for after the run.
     pub fn stats(&self) -> Arc<Mutex<LinkStats>> {
         Arc::clone(&self.stats)
-    }
-
-    /// The engine's node.
-    pub fn node(&self) -> &RosNode {
-        &self.node
     }
 
     fn silent(&self, topic: &str, ty: &'static str) -> ConnectError {
@@ -361,7 +376,8 @@ impl RosPlant {
     /// from now: the plant keeps another clock (a simulator's), and every stamp would be
     /// misplaced.
     fn check_stamps_are_wall_clock(&self) -> Result<(), ConnectError> {
-        let (Clock::Wall { origin_ns }, Some(stamp)) = (&self.clock, self.pending.last_ns[0])
+        let (Clock::Wall { origin_ns }, Some(stamp)) =
+            (&self.clock, self.pending.last_ns[Timed::Pose as usize])
         else {
             return Ok(());
         };
@@ -404,21 +420,26 @@ impl RosPlant {
         }
     }
 
-    /// Whether a stamp is newer than the last taken of stream `i` and not ahead of the
+    /// Whether a stamp is newer than the last taken of `stream` and not ahead of the
     /// plant's clock by more than [`FUTURE_SLACK_S`]; records it when it is. A stamp from the
     /// future is counted and dropped: taken, it would hide every later message as a repeat
     /// and keep the stream's failsafe from ever tripping.
-    fn fresh(&mut self, i: usize, topic: &str, stamp_ns: u64) -> bool {
+    fn fresh(&mut self, stream: Timed, stamp_ns: u64) -> bool {
         let ahead_s = (stamp_ns as f64 - self.stamp(self.now) as f64) * 1e-9;
         if ahead_s > FUTURE_SLACK_S {
-            self.undecodable(topic, format!("stamped {ahead_s:.3} s ahead of the clock"));
+            let why = format!("stamped {ahead_s:.3} s ahead of the clock");
+            self.undecodable(stream.topic(&self.inputs), why);
             return false;
         }
-        let fresh = self.pending.last_ns[i].is_none_or(|last| stamp_ns > last);
+        let last = self.pending.last_ns[stream as usize];
+        let fresh = last.is_none_or(|last| stamp_ns > last);
         if fresh {
-            self.pending.last_ns[i] = Some(stamp_ns);
-        } else if self.pending.last_ns[i] != Some(stamp_ns) {
-            self.undecodable(topic, "older than the last message taken");
+            self.pending.last_ns[stream as usize] = Some(stamp_ns);
+        } else if last != Some(stamp_ns) {
+            self.undecodable(
+                stream.topic(&self.inputs),
+                "older than the last message taken",
+            );
         }
         fresh
     }
@@ -428,14 +449,13 @@ impl RosPlant {
         for r in self.inputs.pose.drain() {
             self.take_pose(&r);
         }
-        let joints_topic = self.inputs.joints.topic().to_string();
         for r in self.inputs.joints.drain() {
             match msgs::decode_joint_state(&r.payload) {
                 Ok(js) if js.position.iter().any(|v| !v.is_finite()) => {
                     self.undecodable(self.inputs.joints.topic(), "a joint position is not finite");
                 }
                 Ok(js) => match legs_from(&js.name, &js.position, &self.spec.joint_names) {
-                    Some(legs) if self.fresh(1, &joints_topic, js.stamp_ns) => {
+                    Some(legs) if self.fresh(Timed::Joints, js.stamp_ns) => {
                         let t = self.at(js.stamp_ns);
                         self.pending.joints = Some(Stamped::new(t, Posture { legs }));
                     }
@@ -488,8 +508,7 @@ impl RosPlant {
                         "a position or orientation that is not finite, or not a rotation",
                     );
                 }
-                let topic = self.inputs.pose.topic().to_string();
-                if self.fresh(0, &topic, stamp) {
+                if self.fresh(Timed::Pose, stamp) {
                     let [x, y, _] = pose.position;
                     let p = Pose2::new(x, y, quaternion_yaw(pose.orientation_xyzw));
                     self.pending.pose = Some(Stamped::new(self.at(stamp), p));
@@ -535,8 +554,7 @@ impl RosPlant {
                 );
             }
             Ok((Some(stamp), image)) => {
-                let topic = self.inputs.image.topic().to_string();
-                if self.fresh(2, &topic, stamp) {
+                if self.fresh(Timed::Camera, stamp) {
                     let frame = StoredFrame {
                         time: self.at(stamp),
                         camera: self.camera.clone(),

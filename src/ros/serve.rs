@@ -18,10 +18,12 @@
 //! knows ([`ServeSummary`]).
 
 use crate::mission::runner::RunError;
-use crate::model::{Period, SimTime};
+use crate::model::{Period, Pose2, SimTime};
 use crate::perception::pipeline::PerceptionMode;
-use crate::plant::{CameraObservation, Commands, Plant, Sensors, ThrusterCommand, TruthEvent};
-use crate::ros::msgs::{self, JointState, MsgType, Pose3};
+use crate::plant::{
+    CameraObservation, Commands, Plant, Sensors, Stamped, ThrusterCommand, TruthEvent,
+};
+use crate::ros::msgs::{self, JointState, Pose3};
 use crate::ros::node::{LinkError, Received, RosNode, RosPublisher, RosSubscriber};
 use crate::ros::plant::{joint_values, legs_from, yaw_quaternion};
 use crate::ros::spec::{RosSpec, ThrustUnits};
@@ -30,6 +32,7 @@ use crate::sim::scenario::{build, SimMission};
 use serde::Serialize;
 use std::path::Path;
 use std::time::{Duration, Instant};
+use zenoh::bytes::ZBytes;
 
 /// How often a waiting lockstep server repeats its latest messages.
 pub const HEARTBEAT: Duration = Duration::from_millis(200);
@@ -102,15 +105,33 @@ pub struct ServeSummary {
     pub targets: Vec<TargetEnd>,
 }
 
-/// The publishers, with the latest payload of each for the heartbeat.
+/// What the server publishes, in the order a step publishes it (the clock last).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Out {
+    Image,
+    CameraInfo,
+    Pose,
+    Joints,
+    Payload,
+    Clock,
+}
+
+impl Out {
+    const ALL: [Out; 6] = [
+        Self::Image,
+        Self::CameraInfo,
+        Self::Pose,
+        Self::Joints,
+        Self::Payload,
+        Self::Clock,
+    ];
+}
+
+/// The publishers, by [`Out`], with the latest payload of each for the heartbeat (a shared
+/// buffer: keeping it copies nothing).
 struct Sensorium {
-    image: RosPublisher,
-    camera_info: RosPublisher,
-    pose: RosPublisher,
-    joints: RosPublisher,
-    payload: RosPublisher,
-    clock: RosPublisher,
-    latest: Vec<(usize, Vec<u8>)>,
+    publishers: Vec<RosPublisher>,
+    latest: [Option<ZBytes>; 6],
 }
 
 /// The command subscriptions and the commands they hold.
@@ -129,54 +150,82 @@ struct Commander {
 impl Sensorium {
     fn open(node: &RosNode, spec: &RosSpec) -> Result<Self, LinkError> {
         let t = &spec.topics;
-        let topic = |name: &str| spec.topic(&spec.sim_node, name);
-        let publ = |name: &str, ty: MsgType, qos: Qos| node.publisher(&topic(name), ty, qos);
+        let publishers = Out::ALL
+            .iter()
+            .map(|out| {
+                let (name, ty, qos) = match out {
+                    Out::Image => (&t.image, spec.image_type(), Qos::SENSOR_DATA),
+                    Out::CameraInfo => (&t.camera_info, msgs::CAMERA_INFO, Qos::SENSOR_DATA),
+                    Out::Pose => (&t.pose, spec.pose_type(), Qos::SENSOR_DATA),
+                    Out::Joints => (&t.joint_states, msgs::JOINT_STATE, Qos::SENSOR_DATA),
+                    Out::Payload => (&t.payload_held, msgs::BOOL, Qos::TOPIC),
+                    Out::Clock => (&t.clock, msgs::CLOCK, Qos::TOPIC),
+                };
+                node.publisher(&spec.topic(&spec.sim_node, name), ty, qos)
+            })
+            .collect::<Result<_, _>>()?;
         Ok(Self {
-            image: publ(&t.image, spec.image_type(), Qos::SENSOR_DATA)?,
-            camera_info: publ(&t.camera_info, msgs::CAMERA_INFO, Qos::SENSOR_DATA)?,
-            pose: publ(&t.pose, spec.pose_type(), Qos::SENSOR_DATA)?,
-            joints: publ(&t.joint_states, msgs::JOINT_STATE, Qos::SENSOR_DATA)?,
-            payload: publ(&t.payload_held, msgs::BOOL, Qos::TOPIC)?,
-            clock: publ(&t.clock, msgs::CLOCK, Qos::TOPIC)?,
-            latest: Vec::new(),
+            publishers,
+            latest: Default::default(),
         })
     }
 
-    fn by_index(&mut self, i: usize) -> &mut RosPublisher {
-        match i {
-            0 => &mut self.image,
-            1 => &mut self.camera_info,
-            2 => &mut self.pose,
-            3 => &mut self.joints,
-            4 => &mut self.payload,
-            _ => &mut self.clock,
-        }
-    }
-
-    /// Publishes `payload` on publisher `i` and keeps it for the heartbeat.
-    fn put(&mut self, i: usize, payload: Vec<u8>) -> Result<(), LinkError> {
-        self.by_index(i).put(payload.clone())?;
-        self.latest.retain(|(j, _)| *j != i);
-        self.latest.push((i, payload));
+    /// Publishes `payload` as `out` and keeps it for the heartbeat.
+    fn put(&mut self, out: Out, payload: Vec<u8>) -> Result<(), LinkError> {
+        let payload = ZBytes::from(payload);
+        self.publishers[out as usize].put(payload.clone())?;
+        self.latest[out as usize] = Some(payload);
         Ok(())
     }
 
     /// Publishes every kept payload again, the clock last.
     fn repeat(&mut self) -> Result<(), LinkError> {
-        let mut latest = std::mem::take(&mut self.latest);
-        latest.sort_by_key(|(i, _)| *i);
-        for (i, p) in &latest {
-            self.by_index(*i).put(p.clone())?;
+        for (publisher, payload) in self.publishers.iter_mut().zip(&self.latest) {
+            if let Some(p) = payload {
+                publisher.put(p.clone())?;
+            }
         }
-        self.latest = latest;
         Ok(())
     }
 
     fn has_pose_and_joints(&self) -> bool {
-        [2, 3]
+        [Out::Pose, Out::Joints]
             .iter()
-            .all(|i| self.latest.iter().any(|(j, _)| j == i))
+            .all(|out| self.latest[*out as usize].is_some())
     }
+}
+
+/// The payload of a camera frame as `spec`'s image type: raw `mono8`, or PNG in a
+/// `CompressedImage` (lossless, so the engine detects on the same pixels).
+fn image_payload(spec: &RosSpec, stamp_ns: u64, image: &image::GrayImage) -> Option<Vec<u8>> {
+    let frame_id = &spec.frames.camera;
+    if spec.image_type() != msgs::COMPRESSED_IMAGE {
+        return Some(msgs::encode_mono8(stamp_ns, frame_id, image));
+    }
+    let mut png = Vec::new();
+    image::DynamicImage::ImageLuma8(image.clone())
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .ok()?;
+    Some(msgs::encode_compressed(stamp_ns, frame_id, "png", &png))
+}
+
+/// The payload of a pose fix as `spec`'s pose type.
+fn pose_payload(spec: &RosSpec, fix: &Stamped<Pose2>) -> Vec<u8> {
+    let f = &spec.frames;
+    let pose = Pose3 {
+        position: [fix.value.x_m, fix.value.y_m, 0.0],
+        orientation_xyzw: yaw_quaternion(fix.value.yaw_rad),
+    };
+    if spec.pose_type() != msgs::ODOMETRY {
+        return msgs::encode_pose_stamped(fix.time.0, &f.world, &pose);
+    }
+    msgs::encode_odometry(&msgs::Odometry {
+        stamp_ns: fix.time.0,
+        frame_id: f.world.clone(),
+        child_frame_id: f.body.clone(),
+        pose,
+        ..msgs::Odometry::default()
+    })
 }
 
 /// Publishes what `sensors` holds, then the clock at `now`; returns the frames published.
@@ -191,44 +240,21 @@ fn publish_sensors(
     if let Some(CameraObservation::Frame(mut frame)) = sensors.camera.take() {
         let stamp = frame.time().0;
         let camera = frame.camera().clone();
-        if let Ok(image) = frame.whole() {
-            let payload = if spec.image_type() == msgs::COMPRESSED_IMAGE {
-                let mut png = Vec::new();
-                let encoded = image::DynamicImage::ImageLuma8(image.clone())
-                    .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png);
-                encoded
-                    .ok()
-                    .map(|()| msgs::encode_compressed(stamp, &f.camera, "png", &png))
-            } else {
-                Some(msgs::encode_mono8(stamp, &f.camera, image))
-            };
-            out.put(1, msgs::encode_camera_info(stamp, &f.camera, &camera))?;
-            if let Some(p) = payload {
-                out.put(0, p)?;
-                frames += 1;
-            }
+        if let Some(payload) = frame
+            .whole()
+            .ok()
+            .and_then(|i| image_payload(spec, stamp, i))
+        {
+            out.put(
+                Out::CameraInfo,
+                msgs::encode_camera_info(stamp, &f.camera, &camera),
+            )?;
+            out.put(Out::Image, payload)?;
+            frames += 1;
         }
     }
-    if let Some(fix) = sensors.pose_fix {
-        let pose = Pose3 {
-            position: [fix.value.x_m, fix.value.y_m, 0.0],
-            orientation_xyzw: yaw_quaternion(fix.value.yaw_rad),
-        };
-        let payload = if spec.pose_type() == msgs::ODOMETRY {
-            msgs::encode_odometry(&msgs::Odometry {
-                stamp_ns: fix.time.0,
-                frame_id: f.world.clone(),
-                child_frame_id: f.body.clone(),
-                pose,
-                pose_covariance: [0.0; 36],
-                linear_mps: [0.0; 3],
-                angular_radps: [0.0; 3],
-                twist_covariance: [0.0; 36],
-            })
-        } else {
-            msgs::encode_pose_stamped(fix.time.0, &f.world, &pose)
-        };
-        out.put(2, payload)?;
+    if let Some(fix) = &sensors.pose_fix {
+        out.put(Out::Pose, pose_payload(spec, fix))?;
     }
     if let Some(joints) = sensors.joints {
         let js = JointState {
@@ -239,12 +265,12 @@ fn publish_sensors(
             velocity: Vec::new(),
             effort: Vec::new(),
         };
-        out.put(3, msgs::encode_joint_state(&js))?;
+        out.put(Out::Joints, msgs::encode_joint_state(&js))?;
     }
     if let Some(held) = sensors.payload_held {
-        out.put(4, msgs::encode_bool(held.value))?;
+        out.put(Out::Payload, msgs::encode_bool(held.value))?;
     }
-    out.put(5, msgs::encode_clock(now.0))?;
+    out.put(Out::Clock, msgs::encode_clock(now.0))?;
     Ok(frames)
 }
 
