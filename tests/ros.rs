@@ -225,7 +225,7 @@ fn pickup_over_loopback(mission: &Path) {
     // Every camera frame the engine took in has a measured latency.
     let link = read_json(&out.path().join("run/ros_link.json"));
     assert!(link["frames"].as_u64().unwrap() > 300, "{}", link["frames"]);
-    assert_eq!(link["undecodable"].as_array().unwrap().len(), 0);
+    assert_eq!(link["dropped"].as_array().unwrap().len(), 0);
     assert_loopback_tcp_only(&seen[0], "the engine");
     assert_loopback_tcp_only(&seen[1], "sim serve");
     // The server is the router: it listens on the one endpoint it was given.

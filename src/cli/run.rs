@@ -225,7 +225,7 @@ fn write_link_stats(out_dir: &Path, stats: &LinkStats) -> anyhow::Result<()> {
         "frame_to_command_median_ms": ms(0.5),
         "frame_to_command_p99_ms": ms(0.99),
         "frame_to_command_s": stats.frame_to_command_s,
-        "undecodable": stats.undecodable,
+        "dropped": stats.dropped,
     });
     let path = out_dir.join("ros_link.json");
     std::fs::write(&path, serde_json::to_string_pretty(&text)?)
@@ -233,11 +233,11 @@ fn write_link_stats(out_dir: &Path, stats: &LinkStats) -> anyhow::Result<()> {
     let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1} ms"));
     println!(
         "ROS link: {} frames taken; frame publication to thruster command: median {}, p99 {}; \
-         {} messages undecodable",
+         {} messages dropped",
         stats.frame_to_command_s.len(),
         f(ms(0.5)),
         f(ms(0.99)),
-        stats.undecodable.len()
+        stats.dropped.len()
     );
     Ok(())
 }

@@ -87,8 +87,10 @@ pub const WALL_CLOCK_SLACK_S: f64 = 600.0;
 pub struct LinkStats {
     /// One latency per frame taken in, s.
     pub frame_to_command_s: Vec<f64>,
-    /// Messages that could not be decoded, by topic.
-    pub undecodable: Vec<(String, String)>,
+    /// Messages dropped, by topic, with why (undecodable, older than the last, from the
+    /// future, not finite, a frame of another size); the first 100. A repeat of the last
+    /// message (the same stamp) is dropped without a count.
+    pub dropped: Vec<(String, String)>,
 }
 
 impl LinkStats {
@@ -412,10 +414,11 @@ impl RosPlant {
         self.origin_ns() + t.0
     }
 
-    fn undecodable(&self, topic: &str, why: impl std::fmt::Display) {
+    /// Counts a message of `topic` dropped for `why`.
+    fn dropped(&self, topic: &str, why: impl std::fmt::Display) {
         if let Ok(mut s) = self.stats.lock() {
-            if s.undecodable.len() < 100 {
-                s.undecodable.push((topic.to_string(), why.to_string()));
+            if s.dropped.len() < 100 {
+                s.dropped.push((topic.to_string(), why.to_string()));
             }
         }
     }
@@ -428,7 +431,7 @@ impl RosPlant {
         let ahead_s = (stamp_ns as f64 - self.stamp(self.now) as f64) * 1e-9;
         if ahead_s > FUTURE_SLACK_S {
             let why = format!("stamped {ahead_s:.3} s ahead of the clock");
-            self.undecodable(stream.topic(&self.inputs), why);
+            self.dropped(stream.topic(&self.inputs), why);
             return false;
         }
         let last = self.pending.last_ns[stream as usize];
@@ -436,7 +439,7 @@ impl RosPlant {
         if fresh {
             self.pending.last_ns[stream as usize] = Some(stamp_ns);
         } else if last != Some(stamp_ns) {
-            self.undecodable(
+            self.dropped(
                 stream.topic(&self.inputs),
                 "older than the last message taken",
             );
@@ -452,7 +455,7 @@ impl RosPlant {
         for r in self.inputs.joints.drain() {
             match msgs::decode_joint_state(&r.payload) {
                 Ok(js) if js.position.iter().any(|v| !v.is_finite()) => {
-                    self.undecodable(self.inputs.joints.topic(), "a joint position is not finite");
+                    self.dropped(self.inputs.joints.topic(), "a joint position is not finite");
                 }
                 Ok(js) => match legs_from(&js.name, &js.position, &self.spec.joint_names) {
                     Some(legs) if self.fresh(Timed::Joints, js.stamp_ns) => {
@@ -460,18 +463,18 @@ impl RosPlant {
                         self.pending.joints = Some(Stamped::new(t, Posture { legs }));
                     }
                     Some(_) => {}
-                    None => self.undecodable(
+                    None => self.dropped(
                         self.inputs.joints.topic(),
                         "a joint of joint_names is missing",
                     ),
                 },
-                Err(e) => self.undecodable(self.inputs.joints.topic(), e),
+                Err(e) => self.dropped(self.inputs.joints.topic(), e),
             }
         }
         for r in self.inputs.payload.drain() {
             match msgs::decode_bool(&r.payload) {
                 Ok(held) => self.pending.payload = Some(Stamped::new(self.now, held)),
-                Err(e) => self.undecodable(self.inputs.payload.topic(), e),
+                Err(e) => self.dropped(self.inputs.payload.topic(), e),
             }
         }
         if let Some(r) = self.inputs.camera_info.drain().pop() {
@@ -480,7 +483,7 @@ impl RosPlant {
                 .and_then(|i| crate::dataset::mcap::camera_of_info(&i))
             {
                 Ok(camera) => self.camera = camera,
-                Err(e) => self.undecodable(self.inputs.camera_info.topic(), e),
+                Err(e) => self.dropped(self.inputs.camera_info.topic(), e),
             }
         }
         // Only the newest frame is decoded: older ones would be stale by the time they count.
@@ -498,12 +501,12 @@ impl RosPlant {
         match decoded {
             Ok((header, pose)) => {
                 let Some(stamp) = header.stamp_ns else {
-                    return self.undecodable(self.inputs.pose.topic(), "negative stamp");
+                    return self.dropped(self.inputs.pose.topic(), "negative stamp");
                 };
                 let q = pose.orientation_xyzw;
                 let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
                 if !pose.position.iter().chain(&q).all(|v| v.is_finite()) || norm < 0.5 {
-                    return self.undecodable(
+                    return self.dropped(
                         self.inputs.pose.topic(),
                         "a position or orientation that is not finite, or not a rotation",
                     );
@@ -514,7 +517,7 @@ impl RosPlant {
                     self.pending.pose = Some(Stamped::new(self.at(stamp), p));
                 }
             }
-            Err(e) => self.undecodable(self.inputs.pose.topic(), e),
+            Err(e) => self.dropped(self.inputs.pose.topic(), e),
         }
     }
 
@@ -541,7 +544,7 @@ impl RosPlant {
             Ok((Some(_), image))
                 if (image.width(), image.height()) != (self.camera.width, self.camera.height) =>
             {
-                self.undecodable(
+                self.dropped(
                     self.inputs.image.topic(),
                     format!(
                         "a {}x{} frame for a {}x{} camera (send its CameraInfo, or set the \
@@ -564,14 +567,14 @@ impl RosPlant {
                     self.pending.frame = Some((frame, published));
                 }
             }
-            Ok((None, _)) => self.undecodable(self.inputs.image.topic(), "negative stamp"),
-            Err(e) => self.undecodable(self.inputs.image.topic(), e),
+            Ok((None, _)) => self.dropped(self.inputs.image.topic(), "negative stamp"),
+            Err(e) => self.dropped(self.inputs.image.topic(), e),
         }
     }
 
     fn publish(&self, what: &str, result: Result<crate::ros::wire::Attachment, LinkError>) {
         if let Err(e) = result {
-            self.undecodable(what, e);
+            self.dropped(what, e);
         }
     }
 }
@@ -765,7 +768,7 @@ mod tests {
     fn latency_quantiles_are_nearest_rank() {
         let s = LinkStats {
             frame_to_command_s: (1..=100).map(|i| f64::from(i) * 0.001).rev().collect(),
-            undecodable: Vec::new(),
+            dropped: Vec::new(),
         };
         assert_eq!(s.latency_quantile_s(0.5), Some(0.05));
         assert_eq!(s.latency_quantile_s(0.99), Some(0.099));
